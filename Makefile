@@ -1,0 +1,48 @@
+# tubeclimb: every target sets up its own virtualenv (.venv) with pinned dependencies.
+# Needs only Python 3.11 on the machine. Units in all outputs: mm and rad.
+
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed-stamp
+AGENT  ?= md3qn
+ENV    ?= square_patch
+SEED   ?= 0
+ARGS   ?=
+
+# One BLAS/torch thread: with two, SB3 slows 5-9x whenever another process runs.
+export OMP_NUM_THREADS := 1
+export MKL_NUM_THREADS := 1
+
+.PHONY: setup test train evaluate bench tensorboard lint format clean
+
+$(STAMP): setup.cfg pyproject.toml constraints.txt
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade "pip>=24"
+	# The CPU build of torch first: without this pin pip pulls a multi-GB CUDA build.
+	$(BIN)/python -m pip install -q torch==2.13.0 -c constraints.txt
+	$(BIN)/python -m pip install -q -e '.[dev]' -c constraints.txt
+	touch $(STAMP)
+
+setup: $(STAMP)  ## create .venv and install the pinned stack
+
+test: $(STAMP)  ## run the test suite
+	$(BIN)/python -m pytest
+
+train: $(STAMP)  ## train MD3QN on the default square training plate (override AGENT, ENV, SEED, ARGS)
+	$(BIN)/tubeclimb train --agent $(AGENT) --env $(ENV) --seed $(SEED) $(ARGS)
+
+bench: $(STAMP)  ## run every benchmark; JSON results under runs/bench/
+	$(BIN)/python bench/run_all.py
+
+tensorboard: $(STAMP)  ## serve runs/ on http://127.0.0.1:6006
+	$(BIN)/tensorboard --logdir runs --host 127.0.0.1 --port 6006
+
+lint: $(STAMP)
+	$(BIN)/ruff check tubeclimb tests bench
+
+format: $(STAMP)
+	$(BIN)/ruff format tubeclimb tests bench
+
+clean:
+	rm -rf $(VENV) *.egg-info .pytest_cache .ruff_cache

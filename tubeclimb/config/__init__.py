@@ -1,0 +1,13 @@
+"""Config schemas (pydantic) for every YAML file, and the loader that turns mistakes into one line."""
+
+from tubeclimb.config.base import (
+    ConfigError,
+    StrictModel,
+    load_model,
+    load_yaml,
+    resolve_path,
+    runs_dir,
+    validate,
+)
+
+__all__ = ["ConfigError", "StrictModel", "load_model", "load_yaml", "resolve_path", "runs_dir", "validate"]
