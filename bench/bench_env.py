@@ -1,0 +1,86 @@
+"""Environment throughput: random masked actions on the default task, one process.
+
+Modes, each the median over repeats of steps/s (resets included, as in training):
+
+- ``memo``: the default environment (landability memo on, warming up as it runs);
+- ``memo_warm``: the same after the memo has seen the episodes once (a second pass over the
+  same seeds: the regime of a policy that has settled on its gaits);
+- ``no_memo``: every mask computed from scratch (the cold cost of one step);
+- ``pybullet``: ``verify_with_pybullet``, every landing and base motion re-checked in PyBullet.
+
+Writes runs/bench/env.json. Run with OMP_NUM_THREADS=1.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from common import write_report  # noqa: E402
+
+from tubeclimb.env import TubeClimbEnv  # noqa: E402
+
+
+def run(env: TubeClimbEnv, steps: int, seed: int) -> tuple[float, int]:
+    """Steps/s of ``steps`` random masked steps from episode seed ``seed``; and episodes."""
+    rng = np.random.default_rng(seed)
+    env.reset(seed=seed)
+    episodes = 0
+    start = time.perf_counter()
+    for _ in range(steps):
+        a = int(rng.choice(np.flatnonzero(env.action_masks())))
+        _, _, term, trunc, _ = env.step(a)
+        if term or trunc:
+            episodes += 1
+            env.reset(seed=int(rng.integers(1 << 30)))
+    return steps / (time.perf_counter() - start), episodes
+
+
+def median_rate(env: TubeClimbEnv, steps: int, seeds: list[int]) -> tuple[float, int]:
+    rates, eps = [], 0
+    for seed in seeds:
+        rate, n = run(env, steps, seed)
+        rates.append(rate)
+        eps += n
+    return statistics.median(rates), eps
+
+
+def main() -> None:
+    results: dict[str, object] = {}
+    env = TubeClimbEnv()
+    results["task"] = env.task.name
+    results["n_actions"] = env.n_actions
+    seeds = [11, 12, 13]
+    env.oracle.memo.clear()
+    env.oracle.hits = env.oracle.misses = 0
+    rate, eps = median_rate(env, 1500, seeds)
+    results["memo_steps_per_s"] = rate
+    results["memo_hit_rate"] = env.oracle.hits / max(env.oracle.hits + env.oracle.misses, 1)
+    results["episodes_per_repeat"] = eps / len(seeds)
+    env.oracle.hits = env.oracle.misses = 0
+    results["memo_warm_steps_per_s"], _ = median_rate(env, 1500, seeds)
+    results["memo_warm_hit_rate"] = env.oracle.hits / max(
+        env.oracle.hits + env.oracle.misses, 1)
+    results["memo_entries"] = len(env.oracle.memo)
+
+    cold = TubeClimbEnv(mask_cache=False)
+    results["no_memo_steps_per_s"], _ = median_rate(cold, 600, seeds)
+
+    pb = TubeClimbEnv(verify_with_pybullet=True, mask_cache=False)
+    results["pybullet_steps_per_s"], _ = median_rate(pb, 60, seeds)
+    results["pybullet_over_no_memo"] = (
+        results["pybullet_steps_per_s"] / results["no_memo_steps_per_s"])  # type: ignore[operator]
+    results["target_steps_per_s"] = 5000
+    write_report("env", results)
+
+
+if __name__ == "__main__":
+    main()

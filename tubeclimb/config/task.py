@@ -1,0 +1,246 @@
+"""Schema of a gait-planning task (``envs/tasks/*.yaml``): the MDP of the paper's section 4.4.
+
+A task names a plate and a robot (paths to their own YAML files), fixes the base yaw, says how
+start stances and goals are drawn at every reset, whether holes are randomly plugged per
+episode, the reward coefficients, the termination rules and the fixed list of evaluation
+episodes that every method is scored on. Units: millimetres and radians throughout; the reward
+is dimensionless (distances inside it are divided by the plate pitch).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field, model_validator
+
+from tubeclimb.config.base import StrictModel, load_model, resolve_path
+from tubeclimb.config.plate import PlateConfig
+
+
+class StartGoalConfig(StrictModel):
+    """How a reset draws the start stance and the goal (target base position)."""
+
+    distance_mm: tuple[float, float] = Field(
+        description="Range [min, max] of the straight start-to-goal distance of the base, mm."
+    )
+    direction_rad: tuple[float, float] = Field(
+        (0.0, 0.0),
+        description="Range [min, max] of the start-to-goal direction, measured from the base x "
+        "axis (the base yaw), rad; (0, 0) means straight ahead.",
+    )
+    start_region: tuple[float, float, float, float] | None = Field(
+        None,
+        description="Rectangle [xmin, ymin, xmax, ymax] in the plate frame (mm) in which the start "
+        "base position is drawn; None means the whole plate.",
+    )
+    max_tries: int = Field(
+        2000,
+        gt=0,
+        description="Draws before a reset gives up (a start stance or goal that cannot stand is "
+        "redrawn).",
+    )
+
+    @model_validator(mode="after")
+    def _ranges_ordered(self) -> StartGoalConfig:
+        lo, hi = self.distance_mm
+        if not 0.0 < lo <= hi:
+            raise ValueError("distance_mm must be [min, max] with 0 < min <= max (mm)")
+        if self.direction_rad[0] > self.direction_rad[1]:
+            raise ValueError("direction_rad must be [min, max] with min <= max (rad)")
+        if self.start_region is not None:
+            x0, y0, x1, y1 = self.start_region
+            if not (x0 < x1 and y0 < y1):
+                raise ValueError("start_region must be [xmin, ymin, xmax, ymax], min < max (mm)")
+        return self
+
+
+class PluggingConfig(StrictModel):
+    """Random plugging regenerated at every reset (the paper's random obstacles).
+
+    The episode's plugging seed is drawn from the reset's generator (and stored in the fixed
+    evaluation cases), so an episode is reproducible from its seed alone.
+    """
+
+    fraction: float = Field(ge=0.0, lt=1.0, description="Share of the plate's holes plugged (0-1).")
+    mode: Literal["uniform", "clustered", "periphery"] = Field(
+        "uniform",
+        description="uniform: independent holes; clustered: blobs around random centres; "
+        "periphery: concentrated near the tube-field edge and the divider lane.",
+    )
+    n_clusters: int | None = Field(
+        None, ge=1, description="clustered: number of centres (default one per 15 plugged holes)."
+    )
+    cluster_radius_mm: float | None = Field(
+        None, gt=0.0, description="clustered: Gaussian spread around a centre, mm."
+    )
+    edge_scale_mm: float | None = Field(
+        None, gt=0.0, description="periphery: decay length of the weight from edge and lane, mm."
+    )
+
+
+class RewardConfig(StrictModel):
+    """Coefficients of the reward (dimensionless; see tubeclimb.env.reward for the formula).
+
+    r = -step_penalty + progress_weight * d / d_max - centroid_base_weight * l_cb / pitch
+        - centroid_line_weight * l_cl / pitch  (+ success_reward on success,
+        - failure_penalty on oscillation or stuck, - invalid_action_penalty on an invalid action)
+    The first four terms are the paper's three parts; set the terminal terms to 0 to get exactly
+    the paper's reward.
+    """
+
+    step_penalty: float = Field(0.1, ge=0.0, description="Subtracted at every step (>= 0).")
+    progress_weight: float = Field(
+        1.0, ge=0.0, description="Weight of the normalised foot progress d / d_max (in [-1, 1])."
+    )
+    centroid_base_weight: float = Field(
+        0.05,
+        ge=0.0,
+        description="Penalty per pitch of distance between the support-triangle centroid and the "
+        "base centre (>= 0; subtracted).",
+    )
+    centroid_line_weight: float = Field(
+        0.05,
+        ge=0.0,
+        description="Penalty per pitch of distance between the support-triangle centroid and the "
+        "straight start-goal line (>= 0; subtracted).",
+    )
+    success_reward: float = Field(
+        0.0, ge=0.0, description="Added on the step that reaches the goal."
+    )
+    failure_penalty: float = Field(
+        0.0, ge=0.0, description="Subtracted on a failure (oscillation, stuck)."
+    )
+    invalid_action_penalty: float = Field(
+        1.0,
+        ge=0.0,
+        description="Subtracted when an unmasked agent picks a foot-point that is not landable; "
+        "the episode then ends (terminated, reason 'invalid_action').",
+    )
+
+
+class TerminationConfig(StrictModel):
+    """When an episode ends (see tubeclimb.env.termination)."""
+
+    success_tolerance_mm: float = Field(
+        gt=0.0, description="Success when the base is this close to the goal, mm."
+    )
+    max_steps: int = Field(gt=0, description="Truncation after this many foot moves.")
+    oscillation_window: int = Field(
+        8,
+        ge=2,
+        description="W, steps: failure when the base came less than oscillation_min_progress_mm "
+        "closer to the goal over the last W steps.",
+    )
+    oscillation_min_progress_mm: float = Field(
+        10.0, ge=0.0, description="Epsilon of the base-oscillation test, mm."
+    )
+    swing_backtrack: bool = Field(
+        True,
+        description="Failure when the swing foot lands in the hole it left on its previous move "
+        "(A -> B -> A).",
+    )
+
+
+class BaseMotionConfig(StrictModel):
+    """Parameters of the base motion planner run after every landing (paper section 4.2)."""
+
+    search_radius_mm: float = Field(
+        20.0, gt=0.0, description="Radius of the local search around the desired base position, mm."
+    )
+    search_step_mm: float = Field(4.0, gt=0.0, description="Grid step of that local search, mm.")
+    trajectory_step_mm: float = Field(
+        5.0, gt=0.0, description="Spacing of the checked samples along the base trajectory, mm."
+    )
+    margin_mm: float = Field(
+        0.0,
+        ge=0.0,
+        description="Shrink of the support feet's bounding rectangle before the KKT problem, mm.",
+    )
+    max_offset_mm: float | None = Field(
+        27.0,
+        gt=0.0,
+        description="The base target stays within this distance (heading-frame square) of the "
+        "centre of the four feet, mm, so every leg keeps room for its next move; None: no limit.",
+    )
+    near_goal_mm: float = Field(
+        110.0,
+        gt=0.0,
+        description="Within this distance of the goal the base heads for the goal itself; "
+        "farther, for the goal's direction rounded to direction_bins headings, mm.",
+    )
+    direction_bins: int = Field(
+        64, ge=8, description="Headings a distant goal's direction is rounded to (full turn)."
+    )
+
+
+class EvalEpisodeConfig(StrictModel):
+    """One fixed evaluation case: start base position, goal and plugging seed."""
+
+    start: tuple[float, float] = Field(description="Start base position in the plate frame, mm.")
+    goal: tuple[float, float] = Field(description="Goal (target base position), plate frame, mm.")
+    plugging_seed: int | None = Field(
+        None, description="Seed of the random plugging of this case (ignored without plugging)."
+    )
+
+
+class EvaluationConfig(StrictModel):
+    """The fixed evaluation episodes: an explicit list, or ``count`` cases drawn from ``seed``."""
+
+    count: int = Field(20, gt=0, description="Number of generated cases (when no list is given).")
+    seed: int = Field(12345, description="Seed of the generated cases.")
+    episodes: list[EvalEpisodeConfig] | None = Field(
+        None, description="Explicit cases; when given, count and seed are ignored."
+    )
+
+
+class TaskConfig(StrictModel):
+    """A gait-planning task: plate, robot, episode distribution, reward and termination."""
+
+    name: str = Field(description="Task name; also the gymnasium id suffix.")
+    description: str = Field("", description="One line for humans.")
+    plate: str | PlateConfig = Field(
+        description="Path of the plate YAML (envs/plates/*.yaml), or a plate defined inline with "
+        "the same schema (for task-specific patches)."
+    )
+    robot: str = Field("envs/robots/spibot.yaml", description="Path of the robot YAML.")
+    base_yaw_rad: float = Field(0.0, description="Base yaw during the task, rad.")
+    start_goal: StartGoalConfig
+    plugging: PluggingConfig | None = Field(
+        None, description="Random plugging regenerated per episode; None keeps the plate's own."
+    )
+    stability_threshold_mm: float = Field(
+        5.0,
+        ge=0.0,
+        description="Minimum stability margin (base centre to the nearest support-triangle edge) "
+        "of a stable step, mm; landable actions must meet it.",
+    )
+    stable_margin_mm: float | None = Field(
+        None,
+        ge=0.0,
+        description="Margin (mm) a step needs to count as stable in the stability-rate metric; "
+        "None uses stability_threshold_mm (then every masked step is stable by construction).",
+    )
+    reward: RewardConfig = Field(default_factory=RewardConfig)
+    termination: TerminationConfig
+    base_motion: BaseMotionConfig = Field(default_factory=BaseMotionConfig)
+    evaluation: EvaluationConfig = Field(default_factory=EvaluationConfig)
+    verify_with_pybullet: bool = Field(
+        False, description="Re-check every landing and base motion in PyBullet (slow)."
+    )
+    mask_cache: bool = Field(
+        True,
+        description="Cache landability results by the relative (translation-invariant) stance; "
+        "exact, only a speed-up.",
+    )
+
+
+def load_task(path: str | Path) -> tuple[TaskConfig, Path]:
+    """Load a task YAML; also return its folder, against which its plate/robot paths resolve."""
+    file = Path(path)
+    return load_model(TaskConfig, file), file.resolve().parent
+
+
+def robot_path(task: TaskConfig, base_dir: Path) -> Path:
+    """The robot YAML path of ``task``, resolved like every other config path."""
+    return resolve_path(task.robot, base_dir)

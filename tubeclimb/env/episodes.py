@@ -1,0 +1,174 @@
+"""Episode sampling: start stance, goal and per-episode plugging, and the fixed evaluation cases.
+
+A start stance is placed by one rule everywhere (random resets, generated and explicit
+evaluation cases): each foot goes to the hole nearest its nominal position around the requested
+base position; the base goes where the four feet are, on average, exactly at their nominal
+offsets, and from there to the nearest point with stability margin >= threshold in the support
+triangle of the first swing (snapped to the lattice grid of :mod:`tubeclimb.env.support`).
+That keeps starts centred (every leg mid-workspace) and on a discrete set of relative
+positions, which also helps the landability memo. A stance is accepted when its holes are
+free and distinct, the stance checker accepts it and the support triangle of the first swing
+(lf swings first, so rf, rb, lb) has a stability margin at least the threshold. A goal is
+accepted when the nominal stance around it has four distinct free holes, so it is not off the
+plate or inside a plugged region.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tubeclimb.config.base import ConfigError
+from tubeclimb.config.task import TaskConfig
+from tubeclimb.env.support import project_onto_region, snap_inside, support_halfplanes
+from tubeclimb.geometry import to_world, triangle_margin
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    """Everything that fixes an episode: start base (mm), feet holes (ij), goal (mm), plugging."""
+
+    start_base: FloatArray
+    feet_ij: IntArray
+    goal: FloatArray
+    plugging_seed: int | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain values for ``info`` and result files."""
+        return {
+            "start_base": [float(v) for v in self.start_base],
+            "feet_ij": [[int(v) for v in row] for row in self.feet_ij],
+            "goal": [float(v) for v in self.goal],
+            "plugging_seed": self.plugging_seed,
+        }
+
+    def same_as(self, other: EpisodeSpec) -> bool:
+        """Equality on values (numpy fields make ``==`` ambiguous)."""
+        return (
+            np.array_equal(self.start_base, other.start_base)
+            and np.array_equal(self.feet_ij, other.feet_ij)
+            and np.array_equal(self.goal, other.goal)
+            and self.plugging_seed == other.plugging_seed
+        )
+
+
+class EpisodeSampler:
+    """Draws :class:`EpisodeSpec` from a task's distribution and builds its evaluation list.
+
+    ``plate_for(seed)`` returns the plate of an episode (plugged from ``seed`` when the task has
+    random plugging); ``feasible(base (M, 2), feet (M, 4, 2)) -> (M,) bool`` is the stance
+    test (the environment's, so starts obey the same model as every step); ``accept(spec,
+    plate)`` is an extra test the environment adds (the first swing leg must have a landable
+    foot-point).
+    """
+
+    def __init__(
+        self,
+        task: TaskConfig,
+        base_plate: Any,
+        robot: Any,
+        feasible: Callable[[FloatArray, FloatArray], NDArray[np.bool_]],
+        plate_for: Callable[[int | None], Any],
+    ) -> None:
+        self.task = task
+        self.base_plate = base_plate
+        self.robot = robot
+        self.feasible = feasible
+        self.plate_for = plate_for
+        self.yaw = float(task.base_yaw_rad)
+        self.threshold = float(task.stability_threshold_mm)
+        self.subdivisions = 16
+        self._nominal = np.asarray(robot.nominal_feet, dtype=np.float64)
+        self._nominal_mean = to_world(self._nominal.mean(axis=0), np.zeros(2), self.yaw)
+
+    def stance_at(self, base_xy: FloatArray, plate: Any) -> tuple[FloatArray, IntArray] | None:
+        """The start stance around ``base_xy`` (mm) on ``plate``: (base, feet ij), or None."""
+        lattice = plate.lattice
+        feet_ij = lattice.nearest_ij(to_world(self._nominal, base_xy, self.yaw))
+        if len({(int(i), int(j)) for i, j in feet_ij}) < 4:
+            return None
+        if not bool(np.all(plate.is_free(feet_ij))):
+            return None
+        feet_xy = lattice.to_xy(feet_ij)
+        centred = feet_xy.mean(axis=0) - self._nominal_mean
+        # A centred base has margin 0 in every support triangle (it lies on both diagonals):
+        # shift the weight onto the first support triangle, as before any first swing.
+        normals, offsets = support_halfplanes(feet_xy[None, 1:4], self.yaw, 0.0, self.threshold)
+        base, ok = project_onto_region(centred, normals, offsets)
+        if not ok[0]:
+            return None
+        basis = np.column_stack([lattice.a1, lattice.a2])
+        base = snap_inside(base, normals, offsets, basis, self.subdivisions)[0]
+        if not bool(self.feasible(base[None], feet_xy[None])[0]):
+            return None
+        if float(triangle_margin(base, feet_xy[1:4])) < self.threshold:
+            return None
+        return base, feet_ij
+
+    def goal_ok(self, goal: FloatArray, plate: Any) -> bool:
+        """A goal is usable when the nominal stance around it has four distinct free holes."""
+        feet_ij = plate.lattice.nearest_ij(to_world(self._nominal, goal, self.yaw))
+        if len({(int(i), int(j)) for i, j in feet_ij}) < 4:
+            return False
+        return bool(np.all(plate.is_free(feet_ij)))
+
+    def _draw_start(self, rng: np.random.Generator, plate: Any) -> FloatArray:
+        x0, y0, x1, y1 = plate.bounds
+        region = self.task.start_goal.start_region
+        if region is not None:
+            x0, y0 = max(x0, region[0]), max(y0, region[1])
+            x1, y1 = min(x1, region[2]), min(y1, region[3])
+        return np.array([rng.uniform(x0, x1), rng.uniform(y0, y1)])
+
+    def sample(
+        self, rng: np.random.Generator, accept: Callable[[EpisodeSpec, Any], bool] | None = None
+    ) -> tuple[EpisodeSpec, Any]:
+        """One episode and its plate; raise :class:`ConfigError` if the task cannot produce one."""
+        sg = self.task.start_goal
+        seed = int(rng.integers(0, 2**31 - 1)) if self.task.plugging is not None else None
+        plate = self.plate_for(seed)
+        for _ in range(sg.max_tries):
+            stance = self.stance_at(self._draw_start(rng, plate), plate)
+            if stance is None:
+                continue
+            base, feet = stance
+            dist = rng.uniform(*sg.distance_mm)
+            angle = self.yaw + rng.uniform(*sg.direction_rad)
+            goal = base + dist * np.array([np.cos(angle), np.sin(angle)])
+            if not self.goal_ok(goal, plate):
+                continue
+            spec = EpisodeSpec(base, feet, goal, seed)
+            if accept is None or accept(spec, plate):
+                return spec, plate
+        raise ConfigError(
+            f"task {self.task.name}: start_goal: no valid start and goal in {sg.max_tries} draws "
+            "(start_region, distance_mm or direction_rad do not fit the plate)"
+        )
+
+    def evaluation_episodes(
+        self, accept: Callable[[EpisodeSpec, Any], bool] | None = None
+    ) -> list[EpisodeSpec]:
+        """The task's fixed evaluation cases, identical on every call and machine."""
+        ev = self.task.evaluation
+        if ev.episodes is None:
+            rng = np.random.default_rng(ev.seed)
+            return [self.sample(rng, accept)[0] for _ in range(ev.count)]
+        out = []
+        for k, case in enumerate(ev.episodes):
+            seed = case.plugging_seed if self.task.plugging is not None else None
+            plate = self.plate_for(seed)
+            stance = self.stance_at(np.asarray(case.start, dtype=np.float64), plate)
+            if stance is None:
+                raise ConfigError(
+                    f"task {self.task.name}: evaluation.episodes.{k}.start: no valid stance "
+                    f"around {case.start} mm on this plate"
+                )
+            out.append(EpisodeSpec(stance[0], stance[1], np.asarray(case.goal, float), seed))
+        return out

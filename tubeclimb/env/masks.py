@@ -1,0 +1,366 @@
+"""Landability of the swing leg's N foot-points: the mask, the reason for every rejection, and
+the base motion each landable action will execute.
+
+A foot-point ``a`` of swing leg ``k`` (target hole ``feet[k] + offsets[a]``) is landable when,
+checked in this order (the first failing test is its :class:`Reason`):
+
+1. the offset is in leg k's workspace (``Workspace.leg_valid``, prior knowledge);
+2. the hole exists, is not plugged, its centre is not in a keep-out zone;
+3. no foot is in it (the swing foot's own hole counts: a move must move);
+4. the landing stance (base unchanged) passes the stance checker;
+5. the stable region (bounding rectangle of the next support feet, intersected with the next
+   support triangle shrunk by the stability threshold and with a square around the centre of
+   the four feet) is not empty (:mod:`.support`);
+6. a base motion exists: a target in that region near the desired point, reached by a straight
+   trajectory on which every sample is feasible (:mod:`.motion`).
+
+Tests 1-3 are array lookups; only their survivors are checked geometrically, all candidates in
+one vectorised call per stage. The base planner's destination is the goal when it is near, else
+a point far away in the goal's direction rounded to one of ``direction_bins`` headings (see
+:meth:`LandingOracle.destination`). Geometric results then depend only on the stance *relative*
+to the lattice (translation invariance) and a small destination key, so whole tables are
+memoised by that relative state: the swing leg, the feet in lattice coordinates relative to the
+swing foot, the base relative to it (rounded to 1 nm) and the destination key. The memo holds
+the geometric verdict of every move that is possible relative to the feet, so it serves every
+plate; the plate's own tests (2) are applied on top at each step. Desired points are snapped to
+a lattice-commensurate grid (pitch / ``subdivisions``) so that relative states repeat. Near
+keep-out zones (not translation invariant) the memo is bypassed. With or without the memo the
+tables are the same (up to float rounding of the stored relative targets, ~1e-13 mm).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntEnum
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tubeclimb.env.motion import plan_motions
+from tubeclimb.env.support import project_onto_region, snap_inside, support_halfplanes
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+#: Key rounding of relative positions, 1/mm (1 nm): far below any geometric tolerance.
+_KEY_SCALE = 1e6
+#: Distance (mm) of the far destination that stands for a distant goal's direction.
+_FAR = 10_000.0
+
+
+class Reason(IntEnum):
+    """Why a foot-point is not landable (first failing test); LANDABLE when it is."""
+
+    LANDABLE = 0
+    OUT_OF_WORKSPACE = 1
+    NO_HOLE = 2
+    PLUGGED = 3
+    KEEP_OUT = 4
+    OCCUPIED = 5
+    LANDING_INFEASIBLE = 6
+    NO_STABLE_REGION = 7
+    NO_BASE_MOTION = 8
+
+
+@dataclass(frozen=True)
+class LandingTable:
+    """Landability of every action of one state (all arrays have N rows; mm, lattice ij)."""
+
+    swing: int
+    mask: NDArray[np.bool_]
+    reasons: NDArray[np.int8]
+    targets_ij: IntArray
+    desired: FloatArray  #: desired base position after landing (NaN where not computed)
+    base_target: FloatArray  #: base position after the motion (NaN where not landable)
+
+    def action_mask(self) -> NDArray[np.bool_]:
+        """A copy of the mask (callers may keep it)."""
+        return self.mask.copy()
+
+
+class StanceFeasibility:
+    """The geometric oracle behind the mask, over the analytic :class:`StanceChecker`.
+
+    ``landing(base (2,), yaw, feet (S, 4, 2)) -> ok (S,)`` and
+    ``legs_ok(points (U, M, 2), feet (U, 4, 2)) -> (U, M)``: the whole stance is feasible with
+    the base at each point. A faster backend with the same interface can replace it.
+    """
+
+    def __init__(self, checker: Any, yaw: float) -> None:
+        self.checker = checker
+        self.yaw = float(yaw)
+
+    def landing(self, base: FloatArray, feet: FloatArray) -> NDArray[np.bool_]:
+        """Feasibility of S landing stances at one base position."""
+        s = feet.shape[0]
+        return self.checker.check(np.broadcast_to(base, (s, 2)), self.yaw, feet).ok
+
+    def legs_ok(self, points: FloatArray, feet: FloatArray) -> NDArray[np.bool_]:
+        """Feasibility (U, M) of U stances (feet (U, 4, 2)) at M base positions each."""
+        u, m = points.shape[:2]
+        rep = self.checker.check(
+            points.reshape(u * m, 2), self.yaw, np.repeat(feet, m, axis=0)
+        )
+        return rep.ok.reshape(u, m)
+
+
+class PlateCodes:
+    """One int8 lookup per candidate for the plate's own tests (exists, plugged, keep-out).
+
+    The plate answers each question with its own vectorised lookup; the mask asks all three for
+    ~N candidates every step, so this folds them into one padded grid of reason codes (0 for a
+    free hole), built once per plate from its public queries. The padding covers every
+    candidate of a foot on the plate, so no bounds check is needed.
+    """
+
+    def __init__(self, plate: Any, pad: int) -> None:
+        holes = plate.all_holes()
+        lo = holes.min(axis=0) - pad
+        hi = holes.max(axis=0) + pad
+        self.lo = lo
+        self.shape = hi - lo + 1
+        codes = np.full(tuple(self.shape), Reason.NO_HOLE, dtype=np.int8)
+        rel = holes - lo
+        code = np.where(plate.is_plugged(holes), Reason.PLUGGED,
+                        np.where(plate.in_keepout(holes), Reason.KEEP_OUT, Reason.LANDABLE))
+        codes[rel[:, 0], rel[:, 1]] = code
+        self.codes = codes
+
+    def lookup(self, ij: IntArray) -> NDArray[np.int8]:
+        """Reason codes (...) of lattice points ``ij`` (..., 2) (NO_HOLE far off the plate)."""
+        rel = ij - self.lo
+        inside = np.all((rel >= 0) & (rel < self.shape), axis=-1)
+        if inside.all():
+            return self.codes[rel[..., 0], rel[..., 1]]
+        out = np.full(ij.shape[:-1], Reason.NO_HOLE, dtype=np.int8)
+        out[inside] = self.codes[rel[inside, 0], rel[inside, 1]]
+        return out
+
+
+class LandingOracle:
+    """Computes :class:`LandingTable` for the states of one task (robot, lattice, yaw, threshold).
+
+    ``planner`` supplies the search grid and trajectory spacing (a
+    :class:`~tubeclimb.planners.base_motion.BaseMotionPlanner`); ``feasibility`` is the
+    geometric backend; ``keepouts`` the plate's zones (the memo is bypassed within
+    ``keepout_radius`` mm of them).
+    """
+
+    def __init__(
+        self,
+        *,
+        offsets: IntArray,
+        leg_valid: NDArray[np.bool_],
+        lattice: Any,
+        yaw: float,
+        threshold: float,
+        planner: Any,
+        feasibility: StanceFeasibility,
+        keepouts: Any = None,
+        keepout_radius: float = np.inf,
+        use_memo: bool = True,
+        subdivisions: int = 16,
+        max_offset: float | None = None,
+        nominal_offset: FloatArray | None = None,
+        near_goal: float = 110.0,
+        direction_bins: int = 64,
+        max_memo: int = 150_000,
+    ) -> None:
+        self.offsets = np.asarray(offsets, dtype=np.int64)
+        self.leg_valid = np.asarray(leg_valid, dtype=bool)
+        self.lattice = lattice
+        self.basis = np.column_stack([lattice.a1, lattice.a2]).astype(np.float64)
+        self.offsets_xy = lattice.to_xy(self.offsets)
+        self.yaw = float(yaw)
+        self.threshold = float(threshold)
+        self.planner = planner
+        self.feasibility = feasibility
+        self.keepouts = keepouts
+        self.keepout_radius = float(keepout_radius)
+        self.use_memo = use_memo
+        self.subdivisions = int(subdivisions)
+        self.max_offset = max_offset
+        #: Mean nominal foot in the plate frame (zero for a symmetric robot): feet centre - base.
+        self.nominal_offset = np.zeros(2) if nominal_offset is None else nominal_offset
+        self.rect_margin = float(getattr(planner, "margin", 0.0))
+        self.zero_offset = np.all(self.offsets == 0, axis=1)
+        self.near_goal = float(near_goal)
+        self.direction_bins = int(direction_bins)
+        self.max_memo = int(max_memo)
+        self._inv_basis = np.linalg.inv(self.basis)
+        self._codes: dict[int, tuple[Any, PlateCodes]] = {}
+        #: state key -> (geometric reasons (N,) int8 bytes, landable actions, their targets
+        #: relative to the swing foot (K, 2) mm)
+        self.memo: dict[tuple, tuple[bytes, IntArray, FloatArray]] = {}
+        self.hits = 0
+        self.misses = 0
+
+    @property
+    def n_actions(self) -> int:
+        """N, the size of the action set."""
+        return self.offsets.shape[0]
+
+    def _plate_codes(self, plate: Any) -> PlateCodes:
+        """The reason-code grid of ``plate`` (kept for the last few plates seen)."""
+        got = self._codes.get(id(plate))
+        if got is None or got[0] is not plate:
+            if len(self._codes) > 64:
+                self._codes.clear()
+            pad = int(np.abs(self.offsets).max()) + 1
+            got = (plate, PlateCodes(plate, pad))
+            self._codes[id(plate)] = got
+        return got[1]
+
+    def _memo_allowed(self, base: FloatArray) -> bool:
+        if not self.use_memo:
+            return False
+        ko = self.keepouts
+        if ko is None or getattr(ko, "empty", len(ko) == 0):
+            return True
+        return bool(ko.distance(base) > self.keepout_radius)
+
+    def destination(self, base: FloatArray, goal: FloatArray, ref_ij: IntArray
+                    ) -> tuple[FloatArray, tuple]:
+        """The motion destination of the base planner, and its key relative to ``ref_ij``.
+
+        A goal farther than ``near_goal`` mm is seen through its direction, rounded to one of
+        ``direction_bins`` headings: the destination is a point ``_FAR`` mm away that way (the
+        desired point is then the stable region's extreme point toward the goal). A nearer goal
+        is the destination itself, snapped to the refined lattice grid. Either way the
+        destination is fixed by the relative state and a small integer key, which is what lets
+        whole landing tables be memoised.
+        """
+        dx, dy = float(goal[0] - base[0]), float(goal[1] - base[1])
+        if dx * dx + dy * dy > self.near_goal**2:
+            step = 2.0 * math.pi / self.direction_bins
+            q = round(math.atan2(dy, dx) / step) % self.direction_bins
+            ang = q * step
+            dest = np.array([base[0] + _FAR * math.cos(ang), base[1] + _FAR * math.sin(ang)])
+            return dest, (0, q)
+        grid = np.rint(goal @ self._inv_basis.T * self.subdivisions).astype(np.int64)
+        dest = (grid / self.subdivisions) @ self.basis.T
+        rel = grid - ref_ij * self.subdivisions
+        return dest, (1, int(rel[0]), int(rel[1]))
+
+    def evaluate(
+        self, plate: Any, base: FloatArray, feet_ij: IntArray, swing: int, goal: FloatArray
+    ) -> LandingTable:
+        """The landing table of the state (base mm, feet ij, swing leg) toward ``goal`` (mm)."""
+        ref_ij = feet_ij[swing]
+        cand = ref_ij + self.offsets
+        plate_codes = self._plate_codes(plate).lookup(cand)
+        dest, dest_key = self.destination(base, goal, ref_ij)
+        ref = self.basis @ ref_ij
+        use_memo = self._memo_allowed(base)
+        entry = key = None
+        if use_memo:
+            rel_base = (round((base[0] - ref[0]) * _KEY_SCALE),
+                        round((base[1] - ref[1]) * _KEY_SCALE))
+            key = (swing, (feet_ij - ref_ij).tobytes(), rel_base, dest_key)
+            entry = self.memo.get(key)
+        if entry is None:
+            self.misses += 1
+            reasons, target, desired = self._relative_table(
+                base, feet_ij, swing, dest, None if use_memo else plate_codes == Reason.LANDABLE
+            )
+            if use_memo:
+                if len(self.memo) >= self.max_memo:
+                    self.memo.clear()
+                landable = np.flatnonzero(reasons == Reason.LANDABLE)
+                self.memo[key] = (reasons.tobytes(), landable, target[landable] - ref)
+        else:
+            self.hits += 1
+            rel_bytes, landable, rel_target = entry
+            reasons = np.frombuffer(rel_bytes, dtype=np.int8).copy()
+            target = np.full((self.n_actions, 2), np.nan)
+            target[landable] = rel_target + ref
+            desired = np.full((self.n_actions, 2), np.nan)
+        # The plate's tests come after the workspace in the reason order, before the rest.
+        blocked = (plate_codes != Reason.LANDABLE) & (reasons != Reason.OUT_OF_WORKSPACE)
+        reasons[blocked] = plate_codes[blocked]
+        mask = reasons == Reason.LANDABLE
+        target[~mask] = np.nan
+        return LandingTable(
+            swing=swing, mask=mask, reasons=reasons, targets_ij=cand, desired=desired,
+            base_target=target,
+        )
+
+    def _relative_table(
+        self,
+        base: FloatArray,
+        feet_ij: IntArray,
+        swing: int,
+        dest: FloatArray,
+        free: NDArray[np.bool_] | None,
+    ) -> tuple[NDArray[np.int8], FloatArray, FloatArray]:
+        """Reasons, base targets and desired points of every move, the plate's tests aside.
+
+        With ``free`` given (no memo) moves into blocked holes are skipped, not computed.
+        """
+        n = self.n_actions
+        cand = feet_ij[swing] + self.offsets
+        others = np.delete(feet_ij, swing, axis=0)
+        occupied = self.zero_offset | np.any(
+            np.all(cand[:, None, :] == others[None], axis=-1), axis=1
+        )
+        reasons = np.zeros(n, dtype=np.int8)
+        reasons[occupied] = Reason.OCCUPIED
+        reasons[~self.leg_valid[swing]] = Reason.OUT_OF_WORKSPACE
+        target = np.full((n, 2), np.nan)
+        desired = np.full((n, 2), np.nan)
+        todo = reasons == Reason.LANDABLE
+        if free is not None:
+            todo &= free
+        idx = np.flatnonzero(todo)
+        if len(idx):
+            self._geometry(base, feet_ij, swing, dest, idx, reasons, desired, target)
+        return reasons, target, desired
+
+    # ------------------------------------------------------------------ geometric stages
+    def _geometry(
+        self,
+        base: FloatArray,
+        feet_ij: IntArray,
+        swing: int,
+        dest: FloatArray,
+        idx: IntArray,
+        reasons: NDArray[np.int8],
+        desired: FloatArray,
+        target: FloatArray,
+    ) -> None:
+        """Stages 4-6 for candidates ``idx``: fill reasons, desired points and base targets."""
+        feet_xy = self.lattice.to_xy(feet_ij)
+        feet_new = np.repeat(feet_xy[None], len(idx), axis=0)
+        feet_new[:, swing] = feet_xy[swing] + self.offsets_xy[idx]
+        land = self.feasibility.landing(base, feet_new)
+        reasons[idx[~land]] = Reason.LANDING_INFEASIBLE
+        idx, feet_new = idx[land], feet_new[land]
+        if len(idx) == 0:
+            return
+
+        nxt = (swing + 1) % 4
+        support_legs = [leg for leg in range(4) if leg != nxt]
+        centre = None
+        if self.max_offset is not None:
+            centre = feet_new.mean(axis=1) - self.nominal_offset
+        normals, offs = support_halfplanes(
+            feet_new[:, support_legs], self.yaw, self.rect_margin, self.threshold,
+            centre, np.inf if self.max_offset is None else self.max_offset,
+        )
+        des, region_ok = project_onto_region(dest, normals, offs)
+        reasons[idx[~region_ok]] = Reason.NO_STABLE_REGION
+        idx, feet_new, des = idx[region_ok], feet_new[region_ok], des[region_ok]
+        normals, offs = normals[region_ok], offs[region_ok]
+        if len(idx) == 0:
+            return
+        des = snap_inside(des, normals, offs, self.basis, self.subdivisions)
+        desired[idx] = des
+
+        def legs_ok(points: FloatArray, stance: IntArray) -> NDArray[np.bool_]:
+            return self.feasibility.legs_ok(points, feet_new[stance])
+
+        plan = plan_motions(self.planner, base, self.yaw, des, normals, offs, legs_ok)
+        reasons[idx[~plan.ok]] = Reason.NO_BASE_MOTION
+        target[idx[plan.ok]] = plan.target[plan.ok]

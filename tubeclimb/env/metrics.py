@@ -1,0 +1,82 @@
+"""Per-step and per-episode metrics, one definition for every method (see notes/domain.md).
+
+- stride length (mm): distance the swing foot moved in the step (centre to centre of holes).
+- stability margin (mm): signed distance from the base centre, after the step's base motion, to
+  the nearest edge of the support triangle that holds the robot during the next swing
+  (positive inside); the step is *stable* when the margin is at least the threshold.
+- steps: valid foot moves in the episode (an invalid action is counted apart, not as a step).
+- stability rate: share of steps that were stable.
+- overall return: undiscounted sum of the rewards of the episode (the "overall score").
+- deviation (mm): distance of the base to the straight start-goal *segment*, over every sample
+  of the base trajectory (the start included); samples are evenly spaced along the path, so
+  the mean approximates the path-length average. Max and mean are reported.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tubeclimb.geometry import point_segment_distance
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass
+class EpisodeMetrics:
+    """Accumulates one episode; :meth:`summary` is ``info["episode_metrics"]`` at its end."""
+
+    start: FloatArray
+    goal: FloatArray
+    stability_threshold: float
+    steps: int = 0
+    invalid_actions: int = 0
+    episode_return: float = 0.0
+    strides: list[float] = field(default_factory=list)
+    margins: list[float] = field(default_factory=list)
+    deviations: list[float] = field(default_factory=list)
+    pybullet_rejections: int = 0
+
+    def __post_init__(self) -> None:
+        self.deviations.append(self.deviation(self.start[None])[0])
+
+    def deviation(self, points: FloatArray) -> FloatArray:
+        """Distances (mm) of ``points`` (K, 2) to the start-goal segment."""
+        return point_segment_distance(points, self.start, self.goal)
+
+    def record_step(
+        self, stride: float, margin: float, trajectory: FloatArray, reward: float
+    ) -> None:
+        """Add one valid step; ``trajectory`` (K, 2) starts at the previous base position."""
+        self.steps += 1
+        self.strides.append(stride)
+        self.margins.append(margin)
+        self.deviations.extend(self.deviation(trajectory[1:]).tolist())
+        self.episode_return += reward
+
+    def record_invalid(self, reward: float) -> None:
+        """Add an invalid action (no move happens)."""
+        self.invalid_actions += 1
+        self.episode_return += reward
+
+    def summary(self, success: bool, reason: str) -> dict[str, Any]:
+        """The episode's metrics as plain Python values."""
+        margins = np.asarray(self.margins)
+        return {
+            "success": bool(success),
+            "steps": self.steps,
+            "mean_stride_length": float(np.mean(self.strides)) if self.strides else 0.0,
+            "stability_rate": (
+                float(np.mean(margins >= self.stability_threshold)) if margins.size else 0.0
+            ),
+            "mean_stability_margin": float(margins.mean()) if margins.size else 0.0,
+            "overall_return": float(self.episode_return),
+            "max_deviation": float(np.max(self.deviations)),
+            "mean_deviation": float(np.mean(self.deviations)),
+            "invalid_actions": self.invalid_actions,
+            "pybullet_rejections": self.pybullet_rejections,
+            "termination_reason": reason,
+        }

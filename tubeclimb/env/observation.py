@@ -1,0 +1,60 @@
+"""Observation layout of the gait MDP (float32, one flat vector).
+
+Index      Content                                                   Unit
+0:2        goal relative to the base, base frame                     mm / pitch
+2:4        cos(yaw), sin(yaw) of the base                            -
+4:12       feet lf, rf, rb, lb relative to the base, base frame      mm / pitch (x, y per leg)
+12:16      one-hot of the swing leg (lf, rf, rb, lb)                 -
+16:16+N    landability flags of the N foot-points of the swing leg   0 / 1
+
+The swing one-hot sits at the fixed :data:`SWING_ONEHOT` so per-leg Q-networks can route on it
+without knowing N; the flags are always the tail, :data:`MASK_SLICE`. Distances are divided by
+the pitch so the same network sizes suit every plate.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+
+from tubeclimb.geometry import to_base
+
+GOAL_SLICE = slice(0, 2)
+YAW_SLICE = slice(2, 4)
+FEET_SLICE = slice(4, 12)
+SWING_ONEHOT = slice(12, 16)
+MASK_START = 16
+MASK_SLICE = slice(MASK_START, None)
+
+
+def observation_space(n_actions: int, distance_bound: float) -> spaces.Box:
+    """Box of the layout above; ``distance_bound`` (pitches) bounds the goal and feet entries."""
+    low = np.zeros(MASK_START + n_actions, dtype=np.float32)
+    high = np.ones(MASK_START + n_actions, dtype=np.float32)
+    for part in (GOAL_SLICE, FEET_SLICE):
+        low[part], high[part] = -distance_bound, distance_bound
+    low[YAW_SLICE] = -1.0
+    return spaces.Box(low=low, high=high, dtype=np.float32)
+
+
+def build_observation(
+    base: NDArray[np.float64],
+    yaw: float,
+    goal: NDArray[np.float64],
+    feet_xy: NDArray[np.float64],
+    swing: int,
+    mask: NDArray[np.bool_],
+    pitch: float,
+    distance_bound: float,
+) -> NDArray[np.float32]:
+    """The observation vector of one state (clipped into the space's distance bound)."""
+    obs = np.zeros(MASK_START + mask.shape[0], dtype=np.float32)
+    rel = to_base(np.vstack([goal[None], feet_xy]), base, yaw) / pitch
+    rel = np.clip(rel, -distance_bound, distance_bound)
+    obs[GOAL_SLICE] = rel[0]
+    obs[YAW_SLICE] = (np.cos(yaw), np.sin(yaw))
+    obs[FEET_SLICE] = rel[1:].reshape(-1)
+    obs[SWING_ONEHOT.start + swing] = 1.0
+    obs[MASK_SLICE] = mask
+    return obs

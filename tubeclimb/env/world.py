@@ -1,0 +1,158 @@
+"""Everything static about a task, built once per process and shared by its environments.
+
+Loading a plate, the robot and its workspace table and setting up the checkers costs far more
+than an episode; vectorised training makes several environments of one task, and evaluation
+makes another. They share one :class:`World` (and therefore one landability memo, which is
+valid for all of them: it depends only on robot, lattice, yaw, threshold and planner).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tubeclimb.config.base import validate
+from tubeclimb.config.plate import PlateConfig
+from tubeclimb.config.task import TaskConfig, robot_path
+from tubeclimb.env.episodes import EpisodeSampler, EpisodeSpec
+from tubeclimb.env.fastcheck import TableFeasibility
+from tubeclimb.env.masks import LandingOracle
+from tubeclimb.geometry import to_world
+
+
+@dataclass
+class World:
+    """Plate, robot, workspace, checkers, planner and landability oracle of one task."""
+
+    task: TaskConfig
+    base_dir: Path
+    plate: Any
+    robot: Any
+    workspace: Any
+    checker: Any
+    planner: Any
+    oracle: LandingOracle
+    sampler: EpisodeSampler
+    _plates: dict[int | None, Any] = field(default_factory=dict)
+    _eval: list[EpisodeSpec] | None = None
+    _pybullet: Any = None
+
+    @property
+    def yaw(self) -> float:
+        """Base yaw of the task, rad."""
+        return float(self.task.base_yaw_rad)
+
+    def plate_for(self, seed: int | None) -> Any:
+        """The plate of an episode: the task's plate, plus random plugging drawn from ``seed``."""
+        if seed is None or self.task.plugging is None:
+            return self.plate
+        got = self._plates.get(seed)
+        if got is None:
+            from tubeclimb.plate import random_plugging
+
+            plug = self.task.plugging
+            extra = random_plugging(
+                self.plate,
+                plug.fraction,
+                plug.mode,
+                np.random.default_rng(seed),
+                n_clusters=plug.n_clusters,
+                cluster_radius=plug.cluster_radius_mm,
+                edge_scale=plug.edge_scale_mm,
+            )
+            holes = np.unique(np.vstack([self.plate.plugged_holes(), extra]), axis=0)
+            got = self.plate.with_plugged(holes)
+            if len(self._plates) > 256:
+                self._plates.clear()
+            self._plates[seed] = got
+        return got
+
+    def pybullet_checker(self) -> Any:
+        """The PyBullet stance checker (DIRECT), created on first use."""
+        if self._pybullet is None:
+            from tubeclimb.robot.pybullet_check import PyBulletStanceChecker
+
+            self._pybullet = PyBulletStanceChecker(self.robot, self.plate.keepouts)
+        return self._pybullet
+
+
+def _load_plate(task: TaskConfig, base_dir: Path) -> Any:
+    from tubeclimb.config.base import resolve_path
+    from tubeclimb.plate import build_plate, load_plate
+
+    if isinstance(task.plate, PlateConfig):
+        return build_plate(task.plate, base_dir, source=f"task {task.name}: plate")
+    return load_plate(resolve_path(task.plate, base_dir))
+
+
+def build_world(task: TaskConfig, base_dir: Path) -> World:
+    """Build (or reuse) the world of ``task``; its relative paths resolve against ``base_dir``."""
+    return _cached_world(json.dumps(task.model_dump(mode="json"), sort_keys=True), str(base_dir))
+
+
+@lru_cache(maxsize=16)
+def _cached_world(task_json: str, base_dir: str) -> World:
+    from tubeclimb.planners.base_motion import BaseMotionPlanner
+    from tubeclimb.robot import StanceChecker, load_robot
+    from tubeclimb.robot.workspace import compute_or_load_workspace
+
+    task = validate(TaskConfig, json.loads(task_json), f"task {task_json[:40]}")
+    root = Path(base_dir)
+    plate = _load_plate(task, root)
+    robot = load_robot(robot_path(task, root))
+    yaw = float(task.base_yaw_rad)
+    workspace = compute_or_load_workspace(robot, plate.lattice, yaws=(yaw,))
+    checker = StanceChecker(robot, plate.keepouts)
+    bm = task.base_motion
+    planner = BaseMotionPlanner(
+        margin=bm.margin_mm,
+        search_radius=bm.search_radius_mm,
+        search_step=bm.search_step_mm,
+        trajectory_step=bm.trajectory_step_mm,
+    )
+    # Beyond this distance from the base no link and no base motion can reach a keep-out zone.
+    reach = float(
+        np.max(np.linalg.norm(robot.hips, axis=1) + robot.link1 + robot.link2)
+        + robot.link_radius
+        + 4.0 * plate.lattice.pitch
+        + bm.search_radius_mm
+    )
+    oracle = LandingOracle(
+        offsets=workspace.offsets,
+        leg_valid=workspace.leg_valid,
+        lattice=plate.lattice,
+        yaw=yaw,
+        threshold=task.stability_threshold_mm,
+        planner=planner,
+        feasibility=TableFeasibility(
+            robot, StanceChecker(robot), yaw, exact=checker, keepouts=plate.keepouts,
+            keepout_radius=reach,
+        ),
+        keepouts=plate.keepouts,
+        keepout_radius=reach,
+        use_memo=task.mask_cache,
+        max_offset=bm.max_offset_mm,
+        near_goal=bm.near_goal_mm,
+        direction_bins=bm.direction_bins,
+        nominal_offset=to_world(np.mean(robot.nominal_feet, axis=0), np.zeros(2), yaw),
+    )
+    world = World(
+        task=task,
+        base_dir=root,
+        plate=plate,
+        robot=robot,
+        workspace=workspace,
+        checker=checker,
+        planner=planner,
+        oracle=oracle,
+        sampler=None,  # type: ignore[arg-type]  (set below: it needs world.plate_for)
+    )
+    world.sampler = EpisodeSampler(
+        task, plate, robot, oracle.feasibility.feasible, world.plate_for
+    )
+    return world
