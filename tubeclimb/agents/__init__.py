@@ -1,0 +1,22 @@
+"""The gait planner: MD3QN (Mask-D3QN) and its DQN-family variants on stable-baselines3.
+
+- :class:`MD3QN`: the algorithm (SB3 ``DQN`` subclass; flags select DQN, Double DQN,
+  Dueling DQN, D3QN, MD3QN).
+- :class:`MD3QNPolicy` / :class:`MaskedQNetwork`: dueling, per-leg Q-networks, masked argmax.
+- :class:`MaskableReplayBuffer`: replay memory that keeps next-state action masks.
+"""
+
+from tubeclimb.agents.buffers import MaskableReplayBuffer, MaskableReplayBufferSamples
+from tubeclimb.agents.md3qn import MD3QN
+from tubeclimb.agents.policies import MaskedQNetwork, MD3QNPolicy
+from tubeclimb.agents.variants import VARIANTS, variant_name
+
+__all__ = [
+    "MD3QN",
+    "VARIANTS",
+    "MD3QNPolicy",
+    "MaskableReplayBuffer",
+    "MaskableReplayBufferSamples",
+    "MaskedQNetwork",
+    "variant_name",
+]

@@ -1,0 +1,52 @@
+"""Action-mask helpers shared by the policy (greedy choice), the algorithm (random choice) and the
+double-Q target.
+
+Convention (sb3-contrib's): a mask is a boolean array over the N actions, True = valid. A state
+may have no valid action at all (a dead end); every helper says what it does then instead of
+silently returning action 0 or producing ``-inf`` values that turn into NaN.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from numpy.typing import NDArray
+
+
+def masked_argmax(q_values: th.Tensor, masks: th.Tensor | None) -> th.Tensor:
+    """Index of the best valid action per row of ``q_values`` (B, N).
+
+    Invalid actions are set to ``-inf`` before the argmax, the "mask layer behind the output
+    layer" of the paper. A row without any valid action falls back to the plain argmax: the
+    caller then acts as the unmasked agent would (and the environment ends the episode), and
+    target computations zero that row's value (see :func:`has_valid_action`).
+    """
+    if masks is None:
+        return q_values.argmax(dim=1)
+    masked = q_values.masked_fill(~masks, -th.inf)
+    return th.where(masks.any(dim=1), masked.argmax(dim=1), q_values.argmax(dim=1))
+
+
+def has_valid_action(masks: th.Tensor) -> th.Tensor:
+    """(B, 1) float: 1 where the state has a valid action, 0 at dead ends."""
+    return masks.any(dim=1, keepdim=True).to(th.float32)
+
+
+def as_mask_tensor(
+    masks: NDArray[np.bool_] | th.Tensor, n_actions: int, device: th.device
+) -> th.Tensor:
+    """Masks from numpy (any of (N,), (B, N), (B * N,)) as a (B, N) bool tensor on ``device``."""
+    return th.as_tensor(masks, device=device).to(th.bool).reshape(-1, n_actions)
+
+
+def sample_valid_action(space: spaces.Discrete, mask: NDArray[np.bool_] | None) -> int:
+    """Uniform random action among the valid ones, drawn from ``space``'s own seeded generator.
+
+    ``Discrete.sample(mask=...)`` needs an ``np.int8`` mask and returns ``space.start`` without
+    a word when nothing is valid; here a dead end draws uniformly from all actions instead, the
+    same fallback as :func:`masked_argmax`.
+    """
+    if mask is None or not mask.any():
+        return int(space.sample())
+    return int(space.sample(mask=mask.astype(np.int8)))

@@ -1,0 +1,340 @@
+"""MD3QN (Mask-D3QN): SB3's DQN with double targets, a dueling head, per-leg networks and masks.
+
+Paper §4.4 and Algorithm 2. One class covers the family; the flags select the variant
+(see :mod:`tubeclimb.agents.variants`): ``MD3QN(dueling=False, double_q=False,
+use_masking=False, per_leg=False)`` is SB3's ``DQN`` step for step, bit for bit, given the
+same optimizer settings (MD3QN's policy defaults to the fused Adam kernel).
+
+What changes against ``DQN`` and where:
+
+- acting (``predict``, ``_sample_action``): with ``use_masking`` the greedy argmax and the
+  epsilon-random choice run over valid actions only, in the warm-up phase too; the epsilon
+  coin is drawn per environment (SB3 draws one for the whole batch of envs);
+- target (``next_state_values``): with ``double_q`` the online network picks the next action
+  (among valid ones when masking) and the target network values it; a next state without any
+  valid action is worth 0, never ``-inf``/NaN;
+- storage: with ``use_masking`` a :class:`MaskableReplayBuffer` keeps the next-state masks;
+- soft target updates: as in SB3, ``_on_step`` runs ``target <- tau * online + (1 - tau) *
+  target`` every ``target_update_interval`` environment steps (here in two multi-tensor calls
+  instead of two per tensor, same arithmetic). That is Algorithm 2's "if t mod freq = 0: update
+  the target with tau": ``freq`` maps to ``target_update_interval``, ``tau`` to ``tau``
+  (``tau=1`` is the classic hard copy). SB3 calls ``_on_step`` right after storing a
+  transition, before that step's gradient update, where Algorithm 2 updates the target after
+  it: the target lags one gradient step more, immaterial for a small ``tau``;
+- epsilon: SB3's linear schedule by default; with ``exploration_decay`` the paper's
+  multiplicative decay ``eps = max(eps_min, eps_start * rate ** count)``, ``count`` being the
+  environment steps (or episodes) done so far, both restored on load, so a resumed run continues.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar, Literal, TypeVar
+
+import numpy as np
+import torch as th
+from sb3_contrib.common.maskable.utils import get_action_masks, is_masking_supported
+from stable_baselines3 import DQN
+from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import polyak_update
+from torch.nn import functional as F
+
+from tubeclimb.agents.buffers import MaskableReplayBuffer
+from tubeclimb.agents.masking import has_valid_action, masked_argmax, sample_valid_action
+from tubeclimb.agents.policies import DEFAULT_SWING_SLICE, MD3QNPolicy
+from tubeclimb.agents.variants import variant_name
+
+SelfMD3QN = TypeVar("SelfMD3QN", bound="MD3QN")
+
+
+class MD3QN(DQN):
+    """Masked dueling double DQN with per-leg networks (all SB3 ``DQN`` arguments apply).
+
+    :param dueling: dueling head ``V + A - mean(A)``.
+    :param double_q: double-Q target (online network chooses, target network values).
+    :param use_masking: act and bootstrap over valid actions only (``env.action_masks()`` when
+        acting, ``info["action_mask"]`` stored for targets).
+    :param per_leg: one network per leg, routed by the swing-leg one-hot (the paper's four).
+    :param share_trunk: with ``per_leg``, shared hidden layers and per-leg output layers.
+    :param swing_slice: ``(start, stop)`` of the swing-leg one-hot in the observation.
+    :param exploration_decay: multiplicative epsilon decay rate (paper); None keeps SB3's
+        linear ``exploration_fraction`` schedule.
+    :param exploration_decay_unit: what ``count`` in ``rate ** count`` counts: env "step"s or
+        finished "episode"s.
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {  # type: ignore[assignment]
+        "MlpPolicy": MD3QNPolicy,
+        "MD3QNPolicy": MD3QNPolicy,
+    }
+    policy: MD3QNPolicy
+
+    def __init__(
+        self,
+        policy: str | type[MD3QNPolicy],
+        env: GymEnv | str,
+        learning_rate: float | Schedule = 1e-4,
+        buffer_size: int = 1_000_000,
+        learning_starts: int = 100,
+        batch_size: int = 32,
+        tau: float = 0.005,
+        gamma: float = 0.99,
+        train_freq: int | tuple[int, str] = 1,
+        gradient_steps: int = 1,
+        replay_buffer_class: type[ReplayBuffer] | None = None,
+        replay_buffer_kwargs: dict[str, Any] | None = None,
+        optimize_memory_usage: bool = False,
+        n_steps: int = 1,
+        target_update_interval: int = 1,
+        exploration_fraction: float = 0.1,
+        exploration_initial_eps: float = 1.0,
+        exploration_final_eps: float = 0.05,
+        max_grad_norm: float = 10,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
+        dueling: bool = True,
+        double_q: bool = True,
+        use_masking: bool = True,
+        per_leg: bool = True,
+        share_trunk: bool = False,
+        swing_slice: tuple[int, int] = DEFAULT_SWING_SLICE,
+        exploration_decay: float | None = None,
+        exploration_decay_unit: Literal["step", "episode"] = "step",
+        _init_setup_model: bool = True,
+    ) -> None:
+        head = {"dueling": dueling, "per_leg": per_leg, "share_trunk": share_trunk}
+        head["swing_slice"] = (int(swing_slice[0]), int(swing_slice[1]))
+        policy_kwargs = dict(policy_kwargs or {})
+        for key, value in head.items():
+            if key in policy_kwargs and policy_kwargs[key] != value:
+                raise ValueError(f"policy_kwargs[{key!r}] contradicts MD3QN's {key}={value!r}")
+        policy_kwargs.update(head)
+        if exploration_decay is not None and not 0.0 < exploration_decay <= 1.0:
+            raise ValueError(f"exploration_decay must be in (0, 1], got {exploration_decay}")
+        if exploration_decay_unit not in ("step", "episode"):
+            raise ValueError(
+                f"exploration_decay_unit must be 'step' or 'episode': {exploration_decay_unit!r}"
+            )
+        super().__init__(
+            policy,
+            env,
+            learning_rate=learning_rate,
+            buffer_size=buffer_size,
+            learning_starts=learning_starts,
+            batch_size=batch_size,
+            tau=tau,
+            gamma=gamma,
+            train_freq=train_freq,
+            gradient_steps=gradient_steps,
+            replay_buffer_class=replay_buffer_class,
+            replay_buffer_kwargs=replay_buffer_kwargs,
+            optimize_memory_usage=optimize_memory_usage,
+            n_steps=n_steps,
+            target_update_interval=target_update_interval,
+            exploration_fraction=exploration_fraction,
+            exploration_initial_eps=exploration_initial_eps,
+            exploration_final_eps=exploration_final_eps,
+            max_grad_norm=max_grad_norm,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            policy_kwargs=policy_kwargs,
+            verbose=verbose,
+            seed=seed,
+            device=device,
+            _init_setup_model=False,
+        )
+        self.dueling = dueling
+        self.double_q = double_q
+        self.use_masking = use_masking
+        self.per_leg = per_leg
+        self.share_trunk = share_trunk
+        self.swing_slice = head["swing_slice"]
+        self.exploration_decay = exploration_decay
+        self.exploration_decay_unit = exploration_decay_unit
+        if _init_setup_model:
+            self._setup_model()
+
+    @property
+    def variant_name(self) -> str:
+        """``md3qn``, ``d3qn``, ``dqn``, ...: names TensorBoard runs and run folders."""
+        return variant_name(self.dueling, self.double_q, self.use_masking)
+
+    # ------------------------------------------------------------------ setup
+    def _setup_model(self) -> None:
+        # save() stores tuples as lists; keep the slice a tuple so flags compare equal after load.
+        self.swing_slice = (int(self.swing_slice[0]), int(self.swing_slice[1]))
+        self.policy_kwargs["swing_slice"] = self.swing_slice
+        if self.use_masking:
+            if self.replay_buffer_class is None:
+                if self.n_steps > 1:
+                    raise ValueError("masked targets support 1-step returns only (n_steps=1)")
+                self.replay_buffer_class = MaskableReplayBuffer
+            elif not issubclass(self.replay_buffer_class, MaskableReplayBuffer):
+                raise ValueError(
+                    "use_masking needs a MaskableReplayBuffer (it stores next-state masks)"
+                )
+        super()._setup_model()
+        # Loading copies weights into these same tensors, so the lists stay valid.
+        self._online_parameters = list(self.q_net.parameters())
+        self._target_parameters = list(self.q_net_target.parameters())
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "_online_parameters", "_target_parameters"]
+
+    # ----------------------------------------------------------------- acting
+    def predict(  # type: ignore[override]
+        self,
+        observation: np.ndarray | dict[str, np.ndarray],
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = False,
+        action_masks: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        """Epsilon-greedy action(s), MaskablePPO's signature.
+
+        ``action_masks`` (N,) or (n_envs, N) restricts both the greedy and the random choice
+        when ``use_masking``; an unmasked variant ignores them (it acts as trained). One
+        epsilon coin per observation of the batch.
+        """
+        masks = action_masks if self.use_masking else None
+        if deterministic:
+            return self.policy.predict(observation, state, episode_start, True, action_masks=masks)
+        vectorized = self.policy.is_vectorized_observation(observation)
+        n_batch = _batch_size(observation) if vectorized else 1
+        explore = np.random.rand(n_batch) < self.exploration_rate
+        if explore.all():
+            actions = np.zeros(n_batch, dtype=np.int64)
+        else:
+            greedy, state = self.policy.predict(
+                observation, state, episode_start, False, action_masks=masks
+            )
+            actions = np.asarray(greedy).reshape(n_batch)
+        mask_rows = None if masks is None else np.asarray(masks, dtype=bool).reshape(n_batch, -1)
+        for i in np.flatnonzero(explore):
+            actions[i] = sample_valid_action(
+                self.action_space, None if mask_rows is None else mask_rows[i]
+            )
+        return (actions if vectorized else actions[0].reshape(())), state
+
+    def _sample_action(
+        self,
+        learning_starts: int,
+        action_noise: Any = None,
+        n_envs: int = 1,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Warm-up: uniform among valid actions; afterwards :meth:`predict` with the env masks."""
+        masks = get_action_masks(self.env) if self.use_masking else None
+        if self.exploration_decay is not None:
+            self.exploration_rate = self._decayed_exploration_rate()
+        if self.num_timesteps < learning_starts:
+            rows = [None if masks is None else masks[i] for i in range(n_envs)]
+            action = np.array([sample_valid_action(self.action_space, row) for row in rows])
+        else:
+            assert self._last_obs is not None, "self._last_obs was not set"
+            action, _ = self.predict(self._last_obs, deterministic=False, action_masks=masks)
+        return action, action
+
+    def _on_step(self) -> None:
+        """DQN's ``_on_step``: the Polyak step every ``target_update_interval`` env steps, then
+        epsilon (SB3's linear schedule, or the multiplicative decay)."""
+        self._n_calls += 1
+        # Each call is one env.step(), i.e. n_envs transitions (as in SB3).
+        if self._n_calls % max(self.target_update_interval // self.n_envs, 1) == 0:
+            soft_update(self._online_parameters, self._target_parameters, self.tau)
+            polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
+        if self.exploration_decay is not None:
+            self.exploration_rate = self._decayed_exploration_rate()
+        else:
+            self.exploration_rate = self.exploration_schedule(self._current_progress_remaining)
+        self.logger.record("rollout/exploration_rate", self.exploration_rate)
+
+    def _decayed_exploration_rate(self) -> float:
+        count = self.num_timesteps if self.exploration_decay_unit == "step" else self._episode_num
+        assert self.exploration_decay is not None
+        decayed = self.exploration_initial_eps * self.exploration_decay**count
+        return float(max(self.exploration_final_eps, decayed))
+
+    # --------------------------------------------------------------- training
+    def next_state_values(
+        self, next_observations: th.Tensor, next_action_masks: th.Tensor | None
+    ) -> th.Tensor:
+        """Bootstrap values (B, 1) of the next states, per the double / masking flags.
+
+        Double: the online network's (masked) argmax, valued by the target network; else the
+        target network's own (masked) max. Next states without a valid action are worth 0.
+        """
+        target_q = self.q_net_target(next_observations)
+        masks = next_action_masks if self.use_masking else None
+        chooser = self.q_net(next_observations) if self.double_q else target_q
+        next_actions = masked_argmax(chooser, masks)
+        values = target_q.gather(1, next_actions.reshape(-1, 1))
+        if masks is not None:
+            values = values * has_valid_action(masks)
+        return values
+
+    def train(self, gradient_steps: int, batch_size: int = 100) -> None:
+        """SB3's DQN update with :meth:`next_state_values` as the bootstrap."""
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        losses = []
+        for _ in range(gradient_steps):
+            replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            # For n-step replay, the discount is gamma**n (smaller after an early termination).
+            discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
+            next_masks = getattr(replay_data, "next_action_masks", None)
+            with th.no_grad():
+                next_q_values = self.next_state_values(replay_data.next_observations, next_masks)
+                target_q_values = (
+                    replay_data.rewards + (1 - replay_data.dones) * discounts * next_q_values
+                )
+            current_q_values = self.q_net(replay_data.observations)
+            current_q_values = th.gather(current_q_values, dim=1, index=replay_data.actions.long())
+            loss = F.smooth_l1_loss(current_q_values, target_q_values)
+            losses.append(loss.item())
+            self.policy.optimizer.zero_grad()
+            loss.backward()
+            th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+            self.policy.optimizer.step()
+        self._n_updates += gradient_steps
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/loss", np.mean(losses))
+
+    def learn(  # type: ignore[override]
+        self: SelfMD3QN,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 4,
+        tb_log_name: str | None = None,
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfMD3QN:
+        """SB3's ``learn``; TensorBoard runs are named after the variant (``md3qn_1``, ...)."""
+        if self.use_masking and self.env is not None and not is_masking_supported(self.env):
+            raise ValueError("use_masking needs an environment with an action_masks() method")
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=tb_log_name or self.variant_name,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )
+
+
+def soft_update(online: list[th.Tensor], target: list[th.Tensor], tau: float) -> None:
+    """``target <- (1 - tau) * target + tau * online``, SB3's ``polyak_update`` arithmetic in
+    two multi-tensor calls instead of two calls per tensor."""
+    with th.no_grad():
+        th._foreach_mul_(target, 1.0 - tau)
+        th._foreach_add_(target, online, alpha=tau)
+
+
+def _batch_size(observation: np.ndarray | dict[str, np.ndarray]) -> int:
+    if isinstance(observation, dict):
+        return int(next(iter(observation.values())).shape[0])
+    return int(observation.shape[0])

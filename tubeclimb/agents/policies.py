@@ -1,0 +1,243 @@
+"""Q-network and policy of MD3QN: dueling, per-leg, masked greedy choice.
+
+Design decision, dueling mean: ``Q(s, a) = V(s) + A(s, a) - mean_a' A(s, a')`` with the mean over
+**all** N actions, and the mask applied **after** this aggregation. Why:
+
+- it is the paper's network: the mask layer sits "behind the output layer", so the network,
+  aggregation included, never sees the mask, and D3QN and MD3QN have the same network;
+- the offset ``mean A`` is one number per state, so the masked argmax (acting and the double-Q
+  choice) is the same as with a mean over valid actions; both parametrise the same functions on
+  the valid actions, and only how Q splits into V and A differs;
+- it is defined in a dead end (no valid action), where a mean over valid actions is 0/0.
+
+Per-leg routing reads the swing-leg one-hot from the raw observation at ``swing_slice``
+(``tubeclimb.env.SWING_ONEHOT``, 12:16 by default), so the network does not depend on N.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
+from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
+from stable_baselines3.dqn.policies import DQNPolicy, QNetwork
+from torch import nn
+
+from tubeclimb.agents.masking import as_mask_tensor, masked_argmax
+from tubeclimb.agents.networks import LegQHead
+
+#: Where the swing-leg one-hot sits in TubeClimb observations (``tubeclimb.env.SWING_ONEHOT``).
+DEFAULT_SWING_SLICE = (12, 16)
+N_LEGS = 4
+
+
+class MaskedQNetwork(QNetwork):
+    """SB3 ``QNetwork`` with a :class:`LegQHead` and a masked greedy ``_predict``.
+
+    :param dueling: V + A - mean(A) head instead of a plain linear Q output.
+    :param per_leg: one network per leg, chosen by the swing-leg one-hot (the paper's four
+        networks); False uses one network for every leg.
+    :param share_trunk: with ``per_leg``, share the hidden layers and keep per-leg output layers.
+    :param swing_slice: ``(start, stop)`` of the swing-leg one-hot in the observation.
+    """
+
+    q_net: LegQHead  # type: ignore[assignment]
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Discrete,
+        features_extractor: BaseFeaturesExtractor,
+        features_dim: int,
+        net_arch: list[int] | None = None,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        normalize_images: bool = True,
+        dueling: bool = True,
+        per_leg: bool = True,
+        share_trunk: bool = False,
+        swing_slice: tuple[int, int] = DEFAULT_SWING_SLICE,
+    ) -> None:
+        # QNetwork.__init__ would build (and randomly initialise) a plain MLP we replace anyway;
+        # skipping it keeps the parameter list and the torch random stream free of it.
+        BasePolicy.__init__(
+            self,
+            observation_space,
+            action_space,
+            features_extractor=features_extractor,
+            normalize_images=normalize_images,
+        )
+        self.net_arch = [64, 64] if net_arch is None else list(net_arch)
+        self.activation_fn = activation_fn
+        self.features_dim = features_dim
+        self.dueling = dueling
+        self.per_leg = per_leg
+        self.share_trunk = share_trunk
+        self.swing_slice = (int(swing_slice[0]), int(swing_slice[1]))
+        if per_leg:
+            _check_swing_slice(self.swing_slice, observation_space)
+        self.q_net = LegQHead(
+            features_dim,
+            int(action_space.n),
+            self.net_arch,
+            activation_fn,
+            dueling=dueling,
+            n_legs=N_LEGS if per_leg else 1,
+            share_trunk=share_trunk,
+        )
+
+    def swing_leg(self, obs: th.Tensor) -> th.Tensor:
+        """Index 0..3 of the swing leg of every observation (B,), from its one-hot."""
+        start, stop = self.swing_slice
+        return obs[:, start:stop].argmax(dim=1)
+
+    def forward(self, obs: PyTorchObs) -> th.Tensor:
+        """Q-values (B, N); invalid actions are not masked here (only in the argmax)."""
+        features = self.extract_features(obs, self.features_extractor)
+        leg = self.swing_leg(obs) if self.per_leg else None  # type: ignore[arg-type]
+        return self.q_net(features, leg)
+
+    def _predict(  # type: ignore[override]
+        self,
+        observation: PyTorchObs,
+        deterministic: bool = True,
+        action_masks: np.ndarray | th.Tensor | None = None,
+    ) -> th.Tensor:
+        q_values = self(observation)
+        masks = None
+        if action_masks is not None:
+            masks = as_mask_tensor(action_masks, q_values.shape[1], q_values.device)
+        return masked_argmax(q_values, masks).reshape(-1)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            dueling=self.dueling,
+            per_leg=self.per_leg,
+            share_trunk=self.share_trunk,
+            swing_slice=self.swing_slice,
+        )
+        return data
+
+
+class MD3QNPolicy(DQNPolicy):
+    """DQN policy whose online and target networks are :class:`MaskedQNetwork`.
+
+    The extra kwargs go into ``net_args`` (so both networks get them) and into
+    ``_get_constructor_parameters`` (so a saved policy is rebuilt identically).
+    ``predict`` accepts ``action_masks`` like sb3-contrib's maskable policies.
+    """
+
+    q_net: MaskedQNetwork
+    q_net_target: MaskedQNetwork
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Discrete,
+        lr_schedule: Schedule,
+        net_arch: list[int] | None = None,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        features_extractor_class: type[BaseFeaturesExtractor] = FlattenExtractor,
+        features_extractor_kwargs: dict[str, Any] | None = None,
+        normalize_images: bool = True,
+        optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+        optimizer_kwargs: dict[str, Any] | None = None,
+        dueling: bool = True,
+        per_leg: bool = True,
+        share_trunk: bool = False,
+        swing_slice: tuple[int, int] = DEFAULT_SWING_SLICE,
+    ) -> None:
+        # Four networks mean four times the parameters; the fused Adam kernel (same update
+        # rule) halves the optimizer's share of a training step on CPU.
+        if optimizer_kwargs is None and optimizer_class in (th.optim.Adam, th.optim.AdamW):
+            optimizer_kwargs = {"fused": True}
+        self._online_modules: list[nn.Module] | None = None  # filled on first mode switch
+        # DQNPolicy.__init__ builds the networks, so the head options must exist before it runs.
+        self.head_kwargs = {
+            "dueling": dueling,
+            "per_leg": per_leg,
+            "share_trunk": share_trunk,
+            "swing_slice": (int(swing_slice[0]), int(swing_slice[1])),
+        }
+        super().__init__(
+            observation_space,
+            action_space,
+            lr_schedule,
+            net_arch=net_arch,
+            activation_fn=activation_fn,
+            features_extractor_class=features_extractor_class,
+            features_extractor_kwargs=features_extractor_kwargs,
+            normalize_images=normalize_images,
+            optimizer_class=optimizer_class,
+            optimizer_kwargs=optimizer_kwargs,
+        )
+
+    def _build(self, lr_schedule: Schedule) -> None:
+        self.net_args.update(self.head_kwargs)
+        super()._build(lr_schedule)
+
+    def make_q_net(self) -> MaskedQNetwork:
+        net_args = self._update_features_extractor(self.net_args, features_extractor=None)
+        return MaskedQNetwork(**net_args).to(self.device)
+
+    def _predict(  # type: ignore[override]
+        self,
+        obs: PyTorchObs,
+        deterministic: bool = True,
+        action_masks: np.ndarray | th.Tensor | None = None,
+    ) -> th.Tensor:
+        return self.q_net._predict(obs, deterministic=deterministic, action_masks=action_masks)
+
+    def predict(  # type: ignore[override]
+        self,
+        observation: np.ndarray | dict[str, np.ndarray],
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = False,
+        action_masks: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        """Greedy action per observation, among valid ones when ``action_masks`` is given."""
+        self.set_training_mode(False)
+        obs_tensor, vectorized_env = self.obs_to_tensor(observation)
+        with th.no_grad():
+            actions = self._predict(
+                obs_tensor, deterministic=deterministic, action_masks=action_masks
+            )
+        actions_np = actions.cpu().numpy().reshape((-1, *self.action_space.shape))
+        if not vectorized_env:
+            actions_np = actions_np.squeeze(axis=0)
+        return actions_np, state
+
+    def set_training_mode(self, mode: bool) -> None:
+        """DQNPolicy's (train/eval mode of the online network), without ``nn.Module.train``'s
+        recursive walk: SB3 switches modes twice per step, and four networks have many modules.
+        """
+        if self.training == mode and self.q_net.training == mode:
+            return
+        if self._online_modules is None:
+            self._online_modules = list(self.q_net.modules())
+        for module in self._online_modules:
+            module.training = mode
+        self.training = mode
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(self.head_kwargs)
+        return data
+
+
+def _check_swing_slice(swing_slice: tuple[int, int], observation_space: spaces.Space) -> None:
+    """Per-leg routing needs a 4-wide slice inside a flat observation."""
+    start, stop = swing_slice
+    shape = getattr(observation_space, "shape", None)
+    if not shape or len(shape) != 1:
+        raise ValueError("per_leg networks need a flat Box observation holding the swing one-hot")
+    if stop - start != N_LEGS or start < 0 or stop > shape[0]:
+        raise ValueError(
+            f"swing_slice {swing_slice} must span {N_LEGS} entries of the observation "
+            f"(size {shape[0]})"
+        )

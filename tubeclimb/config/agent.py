@@ -1,0 +1,261 @@
+"""Schema of an agent config (``agents/*.yaml``) and its mapping to stable-baselines3 arguments.
+
+One file per agent variant, RL-Zoo style. The DQN family (``algo: md3qn``) uses Algorithm 2's
+hyperparameters under the paper's names; :meth:`DQNFamilyConfig.sb3_kwargs` is the one place
+where they become SB3 / :class:`tubeclimb.agents.MD3QN` arguments:
+
+=========================  ==================================  ================================
+paper (Algorithm 2)        config key                          SB3 / MD3QN argument
+=========================  ==================================  ================================
+learning rate lr           ``learning_rate``                   ``learning_rate``
+batch size bs              ``batch_size``                      ``batch_size``
+discount gamma             ``discount``                        ``gamma``
+attenuation start          ``epsilon_start``                   ``exploration_initial_eps``
+attenuation rate           ``epsilon_decay``                   ``exploration_decay`` (MD3QN)
+(per step or per episode)  ``epsilon_decay_unit``              ``exploration_decay_unit``
+minimum attenuation        ``epsilon_min``                     ``exploration_final_eps``
+target update freq         ``target_update_freq``              ``target_update_interval``
+soft update tau            ``tau``                             ``tau``
+experience pool size       ``replay_size``                     ``buffer_size``
+"if len(M) >= bs" (start)  ``learning_starts`` (None = bs)     ``learning_starts``
+max steps per episode      ``max_steps_per_episode``           the training env's step limit
+max episodes               ``max_episodes``                    ``StopTrainingOnMaxEpisodes``
+=========================  ==================================  ================================
+
+Epsilon: the paper multiplies epsilon by its decay rate, ``eps = max(eps_min, eps_start *
+rate ** count)``. SB3's DQN only has a linear ramp over ``exploration_fraction`` of the run, so
+MD3QN implements the multiplicative rule itself (``exploration_decay``); ``count`` is the number
+of environment steps (``epsilon_decay_unit: step``, one decay per foot move as in Algorithm 2's
+inner loop) or of finished episodes (``episode``). Set ``epsilon_decay: null`` to use SB3's
+linear schedule with ``exploration_fraction`` instead.
+
+Algorithm 2 trains after every step (``train_freq: 1``, ``gradient_steps: 1``) and updates the
+target network with Polyak averaging every ``target_update_freq`` steps.
+
+Command-line overrides (``--set key=value``) go through :func:`apply_overrides`: the key must be
+a field of the file's schema, the value is parsed as YAML and the whole config is validated
+again, so a typo or a bad value is a one-line :class:`ConfigError`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import Field
+
+from tubeclimb.config.base import PROJECT_ROOT, ConfigError, StrictModel, load_yaml, validate
+
+#: Folder of the agent YAML files.
+AGENTS_DIR = PROJECT_ROOT / "agents"
+
+Activation = Literal["relu", "tanh", "elu", "leaky_relu"]
+
+
+class CommonAgentConfig(StrictModel):
+    """Settings every agent shares: run length, network size, evaluation and checkpoints."""
+
+    description: str = Field("", description="One line for humans.")
+    total_timesteps: int = Field(
+        gt=0, description="Training budget in environment steps (foot moves)."
+    )
+    max_episodes: int | None = Field(
+        None, gt=0, description="Stop after this many training episodes (None: no limit)."
+    )
+    max_steps_per_episode: int | None = Field(
+        None,
+        gt=0,
+        description="Step limit of training episodes (None: the task's termination.max_steps). "
+        "Evaluation always uses the task's own limit.",
+    )
+    n_envs: int = Field(1, gt=0, description="Parallel training environments (DummyVecEnv).")
+    net_arch: list[Annotated[int, Field(gt=0)]] = Field(
+        default_factory=lambda: [64, 64],
+        description="Hidden layer widths (the paper: two layers of 64).",
+    )
+    activation: Activation = Field("relu", description="Activation after each hidden layer.")
+    eval_freq: int = Field(
+        5000, gt=0, description="Evaluate on the task's fixed episodes every this many env steps."
+    )
+    checkpoint_freq: int = Field(
+        25000,
+        gt=0,
+        description="Save the model and replay buffer (for --resume) every this many env steps.",
+    )
+    device: str = Field("cpu", description="torch device; cpu is fastest for these small nets.")
+
+
+class DQNFamilyConfig(CommonAgentConfig):
+    """DQN, Double DQN, Dueling DQN, D3QN and MD3QN: :class:`tubeclimb.agents.MD3QN` flags."""
+
+    algo: Literal["md3qn"] = "md3qn"
+    dueling: bool = Field(True, description="Dueling head V + A - mean(A).")
+    double_q: bool = Field(True, description="Double-Q targets.")
+    use_masking: bool = Field(True, description="Masked greedy, random and target choices.")
+    per_leg: bool = Field(True, description="One network per leg (the paper's four networks).")
+    share_trunk: bool = Field(
+        False, description="With per_leg: shared hidden layers, per-leg output layers."
+    )
+    learning_rate: float = Field(gt=0.0, description="Adam learning rate (paper: lr).")
+    batch_size: int = Field(gt=0, description="Minibatch size (paper: bs).")
+    discount: float = Field(gt=0.0, le=1.0, description="Discount factor gamma.")
+    epsilon_start: float = Field(ge=0.0, le=1.0, description="Initial epsilon.")
+    epsilon_decay: float | None = Field(
+        gt=0.0,
+        le=1.0,
+        description="Multiplicative epsilon decay rate (paper); null: SB3's linear schedule.",
+    )
+    epsilon_decay_unit: Literal["step", "episode"] = Field(
+        "step", description="What one decay factor is applied per: env step or episode."
+    )
+    epsilon_min: float = Field(ge=0.0, le=1.0, description="Minimum epsilon.")
+    exploration_fraction: float = Field(
+        0.1,
+        gt=0.0,
+        le=1.0,
+        description="Only when epsilon_decay is null: share of the run of SB3's linear ramp.",
+    )
+    target_update_freq: int = Field(
+        gt=0, description="Polyak target update every this many env steps (paper: freq)."
+    )
+    tau: float = Field(gt=0.0, le=1.0, description="Polyak coefficient (1 = hard copy).")
+    replay_size: int = Field(gt=0, description="Replay memory capacity, transitions.")
+    learning_starts: int | None = Field(
+        None, ge=0, description="Random (masked) warm-up steps before training; None: batch_size."
+    )
+    train_freq: int = Field(1, gt=0, description="Env steps between gradient updates.")
+    gradient_steps: int = Field(1, gt=0, description="Gradient steps per update.")
+    max_grad_norm: float = Field(10.0, gt=0.0, description="Gradient-norm clip.")
+
+    def sb3_kwargs(self) -> dict[str, Any]:
+        """Constructor arguments of :class:`tubeclimb.agents.MD3QN` (see the module table)."""
+        return {
+            "learning_rate": self.learning_rate,
+            "batch_size": self.batch_size,
+            "gamma": self.discount,
+            "exploration_initial_eps": self.epsilon_start,
+            "exploration_decay": self.epsilon_decay,
+            "exploration_decay_unit": self.epsilon_decay_unit,
+            "exploration_final_eps": self.epsilon_min,
+            "exploration_fraction": self.exploration_fraction,
+            "target_update_interval": self.target_update_freq,
+            "tau": self.tau,
+            "buffer_size": self.replay_size,
+            "learning_starts": self.batch_size
+            if self.learning_starts is None
+            else self.learning_starts,
+            "train_freq": self.train_freq,
+            "gradient_steps": self.gradient_steps,
+            "max_grad_norm": self.max_grad_norm,
+            "dueling": self.dueling,
+            "double_q": self.double_q,
+            "use_masking": self.use_masking,
+            "per_leg": self.per_leg,
+            "share_trunk": self.share_trunk,
+            "device": self.device,
+        }
+
+
+class MaskablePPOConfig(CommonAgentConfig):
+    """sb3-contrib's MaskablePPO, the on-policy masked baseline (its own argument names)."""
+
+    algo: Literal["maskable_ppo"] = "maskable_ppo"
+    learning_rate: float = Field(3e-4, gt=0.0, description="Adam learning rate.")
+    n_steps: int = Field(1024, gt=1, description="Rollout length per env before an update.")
+    batch_size: int = Field(64, gt=1, description="Minibatch size.")
+    n_epochs: int = Field(10, gt=0, description="Passes over each rollout.")
+    discount: float = Field(0.99, gt=0.0, le=1.0, description="Discount factor gamma.")
+    gae_lambda: float = Field(0.95, gt=0.0, le=1.0, description="GAE lambda.")
+    clip_range: float = Field(0.2, gt=0.0, description="PPO clip range.")
+    ent_coef: float = Field(0.0, ge=0.0, description="Entropy bonus coefficient.")
+    vf_coef: float = Field(0.5, ge=0.0, description="Value-loss coefficient.")
+    max_grad_norm: float = Field(0.5, gt=0.0, description="Gradient-norm clip.")
+
+    def sb3_kwargs(self) -> dict[str, Any]:
+        """Constructor arguments of ``sb3_contrib.MaskablePPO``."""
+        return {
+            "learning_rate": self.learning_rate,
+            "n_steps": self.n_steps,
+            "batch_size": self.batch_size,
+            "n_epochs": self.n_epochs,
+            "gamma": self.discount,
+            "gae_lambda": self.gae_lambda,
+            "clip_range": self.clip_range,
+            "ent_coef": self.ent_coef,
+            "vf_coef": self.vf_coef,
+            "max_grad_norm": self.max_grad_norm,
+            "device": self.device,
+        }
+
+
+AgentConfig = DQNFamilyConfig | MaskablePPOConfig
+_SCHEMAS: dict[str, type[DQNFamilyConfig] | type[MaskablePPOConfig]] = {
+    "md3qn": DQNFamilyConfig,
+    "maskable_ppo": MaskablePPOConfig,
+}
+
+
+def known_agents() -> list[str]:
+    """Names of the agent configs in ``agents/``."""
+    return sorted(p.stem for p in AGENTS_DIR.glob("*.yaml"))
+
+
+def agent_path(name_or_path: str | Path) -> Path:
+    """``agents/<name>.yaml`` for a bare name, else the path itself."""
+    path = Path(name_or_path)
+    if path.suffix in (".yaml", ".yml") or path.exists():
+        return path
+    candidate = AGENTS_DIR / f"{name_or_path}.yaml"
+    if not candidate.is_file():
+        raise ConfigError(
+            f"agent {str(name_or_path)!r}: not found; known agents: {', '.join(known_agents())}"
+        )
+    return candidate
+
+
+def parse_overrides(pairs: list[str] | None) -> dict[str, Any]:
+    """``["key=value", ...]`` to a dict; values parsed as YAML (``true``, ``1e-3``, ``[64]``)."""
+    result: dict[str, Any] = {}
+    for pair in pairs or []:
+        key, sep, raw = pair.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ConfigError(f"--set {pair!r}: expected key=value")
+        try:
+            result[key] = yaml.safe_load(raw) if raw.strip() else None
+        except yaml.YAMLError:
+            raise ConfigError(f"--set {key}: value {raw!r} is not valid YAML") from None
+    return result
+
+
+def apply_overrides(data: dict[str, Any], overrides: dict[str, Any], source: str) -> AgentConfig:
+    """Validate ``data`` updated with ``overrides``; unknown keys name the allowed ones."""
+    schema = _schema_for(data, source)
+    allowed = sorted(schema.model_fields)
+    for key in overrides:
+        if key not in schema.model_fields or key == "algo":
+            choices = ", ".join(k for k in allowed if k != "algo")
+            raise ConfigError(f"--set {key}: unknown key for {source}; allowed: {choices}")
+    merged = {**data, **overrides}
+    label = f"{source} (with --set)" if overrides else source
+    return validate(schema, merged, label)
+
+
+def load_agent_config(
+    name_or_path: str | Path, overrides: list[str] | dict[str, Any] | None = None
+) -> AgentConfig:
+    """Load ``agents/<name>.yaml`` (or a path) and apply ``--set`` overrides."""
+    path = agent_path(name_or_path)
+    data = load_yaml(path)
+    parsed = overrides if isinstance(overrides, dict) else parse_overrides(overrides)
+    return apply_overrides(data, parsed, str(path))
+
+
+def _schema_for(
+    data: dict[str, Any], source: str
+) -> type[DQNFamilyConfig] | type[MaskablePPOConfig]:
+    algo = data.get("algo", "md3qn")
+    if algo not in _SCHEMAS:
+        raise ConfigError(f"{source}: algo: must be one of {', '.join(_SCHEMAS)} (got {algo!r})")
+    return _SCHEMAS[algo]
