@@ -19,7 +19,7 @@ from tubeclimb.config.base import runs_dir
 
 
 def median_time(fn: Callable[[], Any], repeats: int = 7, number: int = 1) -> float:
-    """Median wall time in seconds of ``number`` calls of ``fn``, over ``repeats`` repeats, per call."""
+    """Median over ``repeats`` of the wall time per call (s) of ``number`` calls of ``fn``."""
     fn()  # warm-up: imports, caches, JIT-free but allocation-heavy first calls
     samples = []
     for _ in range(repeats):

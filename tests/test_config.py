@@ -40,7 +40,9 @@ def test_valid_file_loads(tmp_path: Path) -> None:
         ("- 1\n- 2\n", "top level must be a mapping"),
     ],
 )
-def test_mistakes_give_one_line_naming_file_and_key(tmp_path: Path, text: str, expected: str) -> None:
+def test_mistakes_give_one_line_naming_file_and_key(
+    tmp_path: Path, text: str, expected: str
+) -> None:
     path = write(tmp_path, text)
     with pytest.raises(ConfigError) as info:
         load_model(Outer, path)

@@ -7,8 +7,7 @@ import numpy as np
 import pytest
 
 from tubeclimb.env import Reason, TubeClimbEnv
-from tubeclimb.env.masks import StanceFeasibility
-from tubeclimb.env.motion import plan_motions
+from tubeclimb.env.masks import StanceFeasibility, plan_landing_motions
 from tubeclimb.env.support import project_onto_region, snap_inside, support_halfplanes
 from tubeclimb.robot.pybullet_check import PyBulletStanceChecker
 
@@ -87,8 +86,9 @@ def _independent_reason(env: TubeClimbEnv, a: int, pybullet) -> bool:
         des, region_ok = project_onto_region(dest, normals, offsets)
         des = snap_inside(des, normals, offsets, oracle.basis, oracle.subdivisions)
         exact = StanceFeasibility(env.world.checker, env.yaw)
-        plan = plan_motions(env.world.planner, st["base"], env.yaw, des, normals, offsets,
-                            lambda pts, idx: exact.legs_ok(pts, feet[None][idx]))
+        plan = plan_landing_motions(
+            env.world.planner, st["base"], env.yaw, support, des, normals, offsets,
+            lambda pts, idx: exact.legs_ok(pts, feet[None][idx]))
         return bool(region_ok[0]) and not plan.ok[0]
     raise AssertionError(f"unexpected reason {reason!r}")
 

@@ -307,3 +307,87 @@ def test_planners_do_not_depend_on_robot_or_plate() -> None:
             "for m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+def _brute_force_target(current, yaw, desired, lo, hi, radius, step, traj_ok, end_ok):
+    """The documented rule with grid tie-break and an end-point test, by plain loops."""
+    d_rot = rotate_to_heading(desired, yaw)
+    n = int(radius // step)
+    grid = [(i * i + j * j, k, np.array([i, j]) * step)
+            for k, (i, j) in enumerate((i, j) for i in range(-n, n + 1) for j in range(-n, n + 1))
+            if (i * i + j * j) * step * step <= radius * radius + 1e-9]
+    grid.sort(key=lambda t: (t[0], t[1]))  # ring, then grid order
+    if end_ok(desired) and traj_ok(my_trajectory(current, desired, step)).all():
+        return desired
+    for _, _, off in grid:
+        q = d_rot + off
+        if not (np.all(q >= lo - 1e-9) and np.all(q <= hi + 1e-9)):
+            continue
+        w = rotate_from_heading(q, yaw)
+        if end_ok(w) and traj_ok(my_trajectory(current, w, step)).all():
+            return w
+    return None
+
+
+def test_plan_batch_per_stance_desired_endpoint_test_and_grid_ties() -> None:
+    # Each stance has its own desired point and its own end-point region (a disk that the
+    # trajectory samples need not stay in); a wall blocks some paths. Expected targets come
+    # from the brute-force rule above.
+    rng = np.random.default_rng(11)
+    yaw = 0.3
+    planner = BaseMotionPlanner(margin=5.0, search_radius=10.0, search_step=2.5,
+                                trajectory_step=2.5, tie_break="grid")
+    current = rotate_from_heading(np.array([-5.0, 0.0]), yaw)
+    lo, hi = np.array([-40.0, -35.0]), np.array([10.0, 35.0])
+    n_c = 24
+    stances = np.repeat(rotate_from_heading(FEET, yaw)[None], n_c, axis=0)
+    desired = rotate_from_heading(
+        np.column_stack([rng.uniform(-20, 10, n_c), rng.uniform(-20, 20, n_c)]), yaw)
+    centres = desired + rng.uniform(-6, 6, (n_c, 2))
+    radii = rng.uniform(2.0, 8.0, n_c)
+    centres[:3] += 30.0  # end-point regions beyond the search radius: no motion
+    wall = rotate_to_heading  # samples must keep heading-frame x below 8 mm (a wall)
+
+    def traj_ok(p: np.ndarray) -> np.ndarray:
+        return wall(p, yaw)[..., 0] < 8.0
+
+    def feasible_batch(p: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        return traj_ok(p)
+
+    def endpoint_batch(p: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        return np.linalg.norm(p - centres[idx, None], axis=-1) <= radii[idx, None]
+
+    batch = planner.plan_batch(current, yaw, stances, desired, feasible_batch,
+                               desired=desired, endpoint_batch=endpoint_batch)
+    outcomes = set()
+    for c in range(n_c):
+        expected = _brute_force_target(
+            current, yaw, desired[c], lo, hi, 10.0, 2.5, traj_ok,
+            lambda w, c=c: np.linalg.norm(w - centres[c]) <= radii[c])
+        np.testing.assert_array_equal(batch.desired[c], desired[c])
+        assert batch.ok[c] == (expected is not None), c
+        if expected is not None:
+            np.testing.assert_allclose(batch.target[c], expected, atol=1e-9)
+            outcomes.add("at desired" if np.allclose(expected, desired[c]) else "searched")
+        else:
+            outcomes.add("failed")
+    assert outcomes == {"at desired", "searched", "failed"}
+
+
+def test_plan_batch_per_stance_destinations_match_single_plans() -> None:
+    rng = np.random.default_rng(5)
+    planner = BaseMotionPlanner(margin=5.0, search_radius=15.0, search_step=2.5,
+                                trajectory_step=2.5)
+    stances = FEET[None] + rng.uniform(-3, 3, size=(12, 3, 2))
+    dests = rng.uniform(-200, 200, size=(12, 2))
+    rock = disk(np.array([6.0, 0.0]), 5.0)
+
+    def feasible_batch(p: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        return ~rock(p)
+
+    batch = planner.plan_batch(np.zeros(2), 0.0, stances, dests, feasible_batch)
+    for c in range(12):
+        single = planner.plan(np.zeros(2), 0.0, stances[c], dests[c], lambda p: ~rock(p))
+        assert batch.plan(c).reason == single.reason
+        np.testing.assert_array_equal(batch.target[c], single.target)
+        np.testing.assert_array_equal(batch.desired[c], single.desired)

@@ -1,4 +1,4 @@
-"""Config schemas (pydantic) for every YAML file, and the loader that turns mistakes into one line."""
+"""Config schemas (pydantic) for every YAML file; the loader turns mistakes into one line."""
 
 from tubeclimb.config.base import (
     ConfigError,
@@ -10,4 +10,12 @@ from tubeclimb.config.base import (
     validate,
 )
 
-__all__ = ["ConfigError", "StrictModel", "load_model", "load_yaml", "resolve_path", "runs_dir", "validate"]
+__all__ = [
+    "ConfigError",
+    "StrictModel",
+    "load_model",
+    "load_yaml",
+    "resolve_path",
+    "runs_dir",
+    "validate",
+]

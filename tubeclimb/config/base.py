@@ -32,7 +32,7 @@ class StrictModel(BaseModel):
 
 
 def resolve_path(path: str | Path, base_dir: Path | None = None) -> Path:
-    """Resolve a config path: absolute, relative to ``base_dir``, to the cwd, or to the project root."""
+    """Resolve a config path: absolute, else relative to ``base_dir``, the cwd or the project."""
     candidate = Path(path)
     if candidate.is_absolute():
         return candidate
@@ -91,7 +91,7 @@ def load_model(model: type[ModelT], path: str | Path) -> ModelT:
 
 
 def runs_dir() -> Path:
-    """Root of all outputs (run folders, caches, benchmarks): ``$TUBECLIMB_RUNS`` or ``<project>/runs``."""
+    """Root of all outputs (run folders, caches, benchmarks): ``$TUBECLIMB_RUNS`` or ``runs/``."""
     import os
 
     return Path(os.environ.get("TUBECLIMB_RUNS", PROJECT_ROOT / "runs"))

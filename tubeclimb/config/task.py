@@ -228,6 +228,11 @@ class TaskConfig(StrictModel):
     verify_with_pybullet: bool = Field(
         False, description="Re-check every landing and base motion in PyBullet (slow)."
     )
+    compiled_masks: bool = Field(
+        True,
+        description="Compute the landing geometry with the compiled (numba) kernel; the same "
+        "tables as the numpy route, only faster.",
+    )
     mask_cache: bool = Field(
         True,
         description="Cache landability results by the relative (translation-invariant) stance; "

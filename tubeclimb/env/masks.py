@@ -12,7 +12,8 @@ checked in this order (the first failing test is its :class:`Reason`):
    support triangle shrunk by the stability threshold and with a square around the centre of
    the four feet) is not empty (:mod:`.support`);
 6. a base motion exists: a target in that region near the desired point, reached by a straight
-   trajectory on which every sample is feasible (:mod:`.motion`).
+   trajectory on which every sample is feasible (:func:`plan_landing_motions`, by the
+   base motion planner).
 
 Tests 1-3 are array lookups; only their survivors are checked geometrically, all candidates in
 one vectorised call per stage. The base planner's destination is the goal when it is near, else
@@ -31,6 +32,7 @@ tables are the same (up to float rounding of the stored relative targets, ~1e-13
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntEnum
 from typing import Any
@@ -38,8 +40,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from tubeclimb.env.motion import plan_motions
-from tubeclimb.env.support import project_onto_region, snap_inside, support_halfplanes
+from tubeclimb.env.support import (
+    in_region,
+    project_onto_region,
+    snap_inside,
+    support_halfplanes,
+)
+from tubeclimb.planners.base_motion import BaseMotionPlanner, BatchPlan
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -48,6 +55,40 @@ IntArray = NDArray[np.int64]
 _KEY_SCALE = 1e6
 #: Distance (mm) of the far destination that stands for a distant goal's direction.
 _FAR = 10_000.0
+#: ``legs_ok(points (U, M, 2), stance (U,)) -> (U, M)``: every leg feasible with the base there.
+LegsOkFn = Callable[[FloatArray, IntArray], NDArray[np.bool_]]
+
+
+def plan_landing_motions(
+    planner: BaseMotionPlanner,
+    current: FloatArray,
+    yaw: float,
+    support_feet: FloatArray,
+    desired: FloatArray,
+    normals: FloatArray,
+    offsets: FloatArray,
+    legs_ok: LegsOkFn,
+) -> BatchPlan:
+    """Base motions of C candidate landings (stage 6), by the base motion planner.
+
+    Each candidate has its own desired point ``desired`` (C, 2) inside its own stable region
+    ``normals . x <= offsets`` ((C, 7, 2), (C, 7)), and stability is a property of the *end*
+    of the motion (the next leg lifts there), not of its samples: the current base, where every
+    trajectory starts, generally lies outside the next support triangle. During the motion all
+    four toes hold, so a sample only needs every leg feasible (``legs_ok``); its static
+    stability is implied, because the four-foot support polygon is convex, contains both ends
+    with margin >= threshold, and the distance to the boundary of a convex set is concave along
+    a segment. So the region is the planner's end-point test, ``legs_ok`` its oracle. The
+    planner must order ties by grid (``tie_break="grid"``): then the outcome depends on the
+    stance relative to the lattice alone and can be memoised.
+    """
+
+    def stable(points: FloatArray, stance: IntArray) -> NDArray[np.bool_]:
+        return in_region(points, normals[stance], offsets[stance])
+
+    return planner.plan_batch(
+        current, yaw, support_feet, desired, legs_ok, desired=desired, endpoint_batch=stable
+    )
 
 
 class Reason(IntEnum):
@@ -145,7 +186,9 @@ class LandingOracle:
     ``planner`` supplies the search grid and trajectory spacing (a
     :class:`~tubeclimb.planners.base_motion.BaseMotionPlanner`); ``feasibility`` is the
     geometric backend; ``keepouts`` the plate's zones (the memo is bypassed within
-    ``keepout_radius`` mm of them).
+    ``keepout_radius`` mm of them). ``compiled`` (needs a table-driven ``feasibility``) runs
+    stages 4-6 in :mod:`tubeclimb.env.kernel` wherever the tables decide alone; the numpy route
+    stays the reference and the fallback near keep-outs.
     """
 
     def __init__(
@@ -167,6 +210,7 @@ class LandingOracle:
         near_goal: float = 110.0,
         direction_bins: int = 64,
         max_memo: int = 150_000,
+        compiled: bool = False,
     ) -> None:
         self.offsets = np.asarray(offsets, dtype=np.int64)
         self.leg_valid = np.asarray(leg_valid, dtype=bool)
@@ -189,6 +233,17 @@ class LandingOracle:
         self.near_goal = float(near_goal)
         self.direction_bins = int(direction_bins)
         self.max_memo = int(max_memo)
+        #: Compiled stages 4-6 (:class:`tubeclimb.env.kernel.KernelGeometry`), or None: numpy.
+        self.kernel: Any = None
+        if compiled:
+            from tubeclimb.env.kernel import KernelGeometry
+
+            self.kernel = KernelGeometry(
+                feasibility, planner, yaw=self.yaw, rect_margin=self.rect_margin,
+                threshold=self.threshold, max_offset=max_offset,
+                nominal_offset=self.nominal_offset, basis=self.basis,
+                subdivisions=self.subdivisions,
+            )
         self._inv_basis = np.linalg.inv(self.basis)
         self._codes: dict[int, tuple[Any, PlateCodes]] = {}
         #: state key -> (geometric reasons (N,) int8 bytes, landable actions, their targets
@@ -332,6 +387,10 @@ class LandingOracle:
     ) -> None:
         """Stages 4-6 for candidates ``idx``: fill reasons, desired points and base targets."""
         feet_xy = self.lattice.to_xy(feet_ij)
+        if self.kernel is not None and self.kernel.applies(base):
+            self.kernel.run(base, feet_xy, swing, dest, idx, self.offsets_xy, reasons, desired,
+                            target)
+            return
         feet_new = np.repeat(feet_xy[None], len(idx), axis=0)
         feet_new[:, swing] = feet_xy[swing] + self.offsets_xy[idx]
         land = self.feasibility.landing(base, feet_new)
@@ -361,6 +420,8 @@ class LandingOracle:
         def legs_ok(points: FloatArray, stance: IntArray) -> NDArray[np.bool_]:
             return self.feasibility.legs_ok(points, feet_new[stance])
 
-        plan = plan_motions(self.planner, base, self.yaw, des, normals, offs, legs_ok)
+        plan = plan_landing_motions(
+            self.planner, base, self.yaw, feet_new[:, support_legs], des, normals, offs, legs_ok
+        )
         reasons[idx[~plan.ok]] = Reason.NO_BASE_MOTION
         target[idx[plan.ok]] = plan.target[plan.ok]

@@ -130,9 +130,20 @@ def snap_inside(
     base = np.floor(frac)
     corners = base[:, None, :] + np.array([[0, 0], [1, 0], [0, 1], [1, 1]], dtype=np.float64)
     xy = corners @ lattice_basis.T / subdivisions  # (C, 4, 2)
-    proj = xy[..., 0, None] * normals[:, None, :, 0] + xy[..., 1, None] * normals[:, None, :, 1]
-    inside = np.all(proj <= offsets[:, None, :] + _TOL, axis=-1)
+    inside = in_region(xy, normals, offsets)
     dist = np.where(inside, np.linalg.norm(xy - points[:, None, :], axis=-1), np.inf)
     best = np.argmin(dist, axis=1)
     rows = np.arange(points.shape[0])
     return np.where(np.isfinite(dist[rows, best])[:, None], xy[rows, best], points)
+
+
+def in_region(points: FloatArray, normals: FloatArray, offsets: FloatArray) -> NDArray[np.bool_]:
+    """Whether points (C, M, 2) lie in their regions ``normals . x <= offsets`` ((C, H, 2),
+    (C, H)), with the rounding slack of :func:`project_onto_region`: (C, M) bool.
+
+    One formula for every membership test (projection, snapping, base-motion end points), so a
+    point that one stage put inside a region is inside for the next stage too.
+    """
+    nx, ny = normals[:, None, :, 0], normals[:, None, :, 1]
+    proj = points[..., 0, None] * nx + points[..., 1, None] * ny
+    return np.all(proj <= offsets[:, None, :] + _TOL, axis=-1)

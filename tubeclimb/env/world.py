@@ -114,6 +114,7 @@ def _cached_world(task_json: str, base_dir: str) -> World:
         search_radius=bm.search_radius_mm,
         search_step=bm.search_step_mm,
         trajectory_step=bm.trajectory_step_mm,
+        tie_break="grid",
     )
     # Beyond this distance from the base no link and no base motion can reach a keep-out zone.
     reach = float(
@@ -122,6 +123,10 @@ def _cached_world(task_json: str, base_dir: str) -> World:
         + 4.0 * plate.lattice.pitch
         + bm.search_radius_mm
     )
+    feasibility = TableFeasibility(
+        robot, StanceChecker(robot), yaw, exact=checker, keepouts=plate.keepouts,
+        keepout_radius=reach,
+    )
     oracle = LandingOracle(
         offsets=workspace.offsets,
         leg_valid=workspace.leg_valid,
@@ -129,10 +134,7 @@ def _cached_world(task_json: str, base_dir: str) -> World:
         yaw=yaw,
         threshold=task.stability_threshold_mm,
         planner=planner,
-        feasibility=TableFeasibility(
-            robot, StanceChecker(robot), yaw, exact=checker, keepouts=plate.keepouts,
-            keepout_radius=reach,
-        ),
+        feasibility=feasibility,
         keepouts=plate.keepouts,
         keepout_radius=reach,
         use_memo=task.mask_cache,
@@ -140,6 +142,7 @@ def _cached_world(task_json: str, base_dir: str) -> World:
         near_goal=bm.near_goal_mm,
         direction_bins=bm.direction_bins,
         nominal_offset=to_world(np.mean(robot.nominal_feet, axis=0), np.zeros(2), yaw),
+        compiled=task.compiled_masks,
     )
     world = World(
         task=task,

@@ -9,7 +9,7 @@ Three steps, all in mm, plate frame unless said otherwise:
    grid aligned with the base heading, ``search_step`` apart, up to ``search_radius``, inside
    the shrunk rectangle (the constraint of step 1 holds for the final target too). Candidates
    are ordered by distance from the desired point (grid rings, exact), then by distance from
-   the global destination;
+   the global destination (or, with ``tie_break="grid"``, in grid order);
 3. the base trajectory: the straight segment from the current base to a candidate, sampled no
    more than ``trajectory_step`` apart, every sample (start and end included) feasible.
 
@@ -26,7 +26,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntEnum
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -66,6 +66,8 @@ __all__ = [
 FeasibleFn = Callable[[np.ndarray], np.ndarray]
 #: ``feasible_batch(points (U, M, 2) mm, stance_index (U,) int) -> (U, M) bool``.
 FeasibleBatchFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
+#: How search candidates of one ring are ordered: by distance to the destination, or grid order.
+TieBreak = Literal["destination", "grid"]
 
 #: Candidate trajectories checked per oracle call once the desired point has failed.
 _TRAJECTORY_CHUNK = 4
@@ -125,12 +127,16 @@ def _ordered_candidates(
     offsets: np.ndarray,
     rings: np.ndarray,
     stay_in_rectangle: bool,
+    tie_break: TieBreak = "destination",
+    admissible: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Search candidates (R, P, 2) in the heading frame, in search order, and ``inside`` (R, P).
 
-    Order: admissible (inside the rectangle) first, then ring (exact squared grid distance from
-    the desired point), then distance to the destination; stable, so ties keep grid order. Both
-    ``plan`` and ``plan_batch`` go through here, so they rank candidates identically.
+    Order: admissible (inside the rectangle, and passing ``admissible(candidates (R, P, 2))``
+    when given) first, then ring (exact squared grid distance from the desired point), then
+    distance to the destination ``dest_rot`` ((2,) or (R, 2)) or, for ``tie_break="grid"``,
+    the grid order. The sort is stable. Both ``plan`` and ``plan_batch`` go through here, so
+    they rank candidates identically.
     """
     cand = desired_rot[:, None, :] + offsets[None, :, :]
     if stay_in_rectangle:
@@ -139,9 +145,14 @@ def _ordered_candidates(
         )
     else:
         inside = np.ones(cand.shape[:2], dtype=bool)
-    dist = np.linalg.norm(cand - dest_rot, axis=-1)
-    ring = np.broadcast_to(rings, dist.shape)
-    order = np.lexsort((dist, ring, ~inside), axis=-1)
+    if admissible is not None:
+        inside &= admissible(cand)
+    ring = np.broadcast_to(rings, inside.shape)
+    if tie_break == "grid":
+        order = np.lexsort((ring, ~inside), axis=-1)
+    else:
+        dist = np.linalg.norm(cand - dest_rot.reshape(-1, 1, 2), axis=-1)
+        order = np.lexsort((dist, ring, ~inside), axis=-1)
     cand = np.take_along_axis(cand, order[..., None], axis=1)
     inside = np.take_along_axis(inside, order, axis=1)
     return cand, inside
@@ -259,7 +270,10 @@ class BaseMotionPlanner:
     Parameters (mm): ``margin`` shrinks the support rectangle; ``search_radius`` and
     ``search_step`` define the search grid around the desired point; ``trajectory_step`` is the
     largest spacing between checked trajectory samples; ``stay_in_rectangle`` keeps search
-    candidates inside the shrunk rectangle (the §4.2 constraint).
+    candidates inside the shrunk rectangle (the §4.2 constraint); ``tie_break`` orders the
+    candidates of one ring by distance to the destination (default) or keeps the grid order
+    (then the outcome depends on the stance relative to the desired point alone, which is what
+    lets a caller memoise plans by relative state).
     """
 
     def __init__(
@@ -269,6 +283,7 @@ class BaseMotionPlanner:
         search_step: float = 2.5,
         trajectory_step: float = 2.5,
         stay_in_rectangle: bool = True,
+        tie_break: TieBreak = "destination",
     ) -> None:
         if margin < 0.0:
             raise ValueError(f"margin must be >= 0 mm, got {margin}")
@@ -284,6 +299,9 @@ class BaseMotionPlanner:
         self.search_step = float(search_step)
         self.trajectory_step = float(trajectory_step)
         self.stay_in_rectangle = stay_in_rectangle
+        if tie_break not in ("destination", "grid"):
+            raise ValueError(f"tie_break must be 'destination' or 'grid', got {tie_break!r}")
+        self.tie_break: TieBreak = tie_break
         n = int(np.floor(search_radius / search_step + 1e-9))
         k = np.arange(-n, n + 1)
         grid = np.stack(np.meshgrid(k, k, indexing="ij"), axis=-1).reshape(-1, 2)
@@ -349,7 +367,7 @@ class BaseMotionPlanner:
 
         cand_rot, inside = _ordered_candidates(
             desired_rot[None], dest_rot, lo[None], hi[None], self.offsets, self.rings,
-            self.stay_in_rectangle,
+            self.stay_in_rectangle, self.tie_break,
         )
         cand = rotate_from_heading(cand_rot[0][inside[0]], yaw)
         info["n_checked"] = len(cand)
@@ -377,6 +395,9 @@ class BaseMotionPlanner:
         support_feet_world: np.ndarray,
         destination: np.ndarray,
         feasible_batch: FeasibleBatchFn,
+        *,
+        desired: np.ndarray | None = None,
+        endpoint_batch: FeasibleBatchFn | None = None,
     ) -> BatchPlan:
         """Plan for C candidate stances at once (feet (C, 3, 2)); same rule and result as ``plan``.
 
@@ -385,6 +406,15 @@ class BaseMotionPlanner:
         settles the common case; (2) all search candidates of the remaining stances, one call;
         (3) candidate trajectories, ``_TRAJECTORY_CHUNK`` per stance per call, until every
         stance has a target or has run out of candidates.
+
+        Options for callers whose candidates differ by more than their feet (mm, plate frame):
+        ``destination`` may be (C, 2), one per stance; ``desired`` (C, 2) replaces the KKT
+        points (it must lie in each rectangle; the caller may have solved a tighter problem);
+        ``endpoint_batch`` (same signature as ``feasible_batch``) is an extra test for the
+        positions where a motion may *end* (desired points and search candidates), e.g.
+        static stability, which a trajectory sample need not pass while all feet hold. Search
+        candidates that fail it are not admissible: they are neither counted nor sent to
+        ``feasible_batch``. The defaults give the single-destination rule of ``plan``.
         """
         current = np.asarray(current_base, dtype=np.float64)
         dest = np.asarray(destination, dtype=np.float64)
@@ -392,21 +422,25 @@ class BaseMotionPlanner:
         if feet.ndim != 3 or feet.shape[1:] != (3, 2):
             raise ValueError(f"support_feet_world must have shape (C, 3, 2), got {feet.shape}")
         n_c = feet.shape[0]
+        if dest.shape not in ((2,), (n_c, 2)):
+            raise ValueError(f"destination must have shape (2,) or ({n_c}, 2), got {dest.shape}")
+        if desired is not None and np.shape(desired) != (n_c, 2):
+            raise ValueError(f"desired must have shape ({n_c}, 2), got {np.shape(desired)}")
         calls = 0
 
-        def oracle(points: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        def oracle(fn: FeasibleBatchFn, points: np.ndarray, rows: np.ndarray) -> np.ndarray:
             nonlocal calls
             calls += 1
-            out = np.asarray(feasible_batch(points, rows), dtype=bool)
+            out = np.asarray(fn(points, rows), dtype=bool)
             if out.shape != points.shape[:2]:
-                raise ValueError(f"feasible_batch returned shape {out.shape}, "
+                raise ValueError(f"oracle returned shape {out.shape}, "
                                  f"expected {points.shape[:2]}")
             return out
 
         lo, hi, empty = support_rectangles(feet, yaw, self.margin)
         span = hi - lo + 2.0 * self.margin
         status = np.full(n_c, BasePlanStatus.EMPTY_RECTANGLE, dtype=np.int64)
-        desired = np.full((n_c, 2), np.nan)
+        desired_out = np.full((n_c, 2), np.nan)
         target = np.full((n_c, 2), np.nan)
         n_checked = np.zeros(n_c, dtype=np.int64)
         n_feasible = np.zeros(n_c, dtype=np.int64)
@@ -415,32 +449,49 @@ class BaseMotionPlanner:
         blocked_dist = np.zeros(n_c)
         dest_rot = rotate_to_heading(dest, yaw)
 
+        def dest_of(rows: np.ndarray) -> np.ndarray:
+            return dest_rot if dest_rot.ndim == 1 else dest_rot[rows]
+
         live = np.flatnonzero(~empty)
         desired_rot = np.full((n_c, 2), np.nan)
         if len(live):
-            desired_rot[live] = desired_base_position(dest_rot, lo[live], hi[live]).x
-            desired[live] = rotate_from_heading(desired_rot[live], yaw)
+            if desired is None:
+                desired_rot[live] = desired_base_position(dest_of(live), lo[live], hi[live]).x
+                desired_out[live] = rotate_from_heading(desired_rot[live], yaw)
+            else:
+                desired_out[live] = np.asarray(desired, dtype=np.float64)[live]
+                desired_rot[live] = rotate_to_heading(desired_out[live], yaw)
 
             # (1) straight path to the desired point
-            samples, counts = straight_trajectory(current, desired[live], self.trajectory_step)
-            ok = oracle(samples, live)
+            samples, counts = straight_trajectory(current, desired_out[live],
+                                                  self.trajectory_step)
+            ok = oracle(feasible_batch, samples, live)
             done = ok.all(axis=1)
+            if endpoint_batch is not None:
+                done &= oracle(endpoint_batch, desired_out[live, None], live)[:, 0]
             status[live[done]] = BasePlanStatus.OK
-            target[live[done]] = desired[live[done]]
+            target[live[done]] = desired_out[live[done]]
             bad_start = ~done & ~ok[:, 0]
             status[live[bad_start]] = BasePlanStatus.START_INFEASIBLE
             live = live[~done & ~bad_start]
 
         if len(live):
             # (2) every admissible search candidate of the unresolved stances
+            rows_now = live
+
+            def admissible(cand_rot: np.ndarray) -> np.ndarray:
+                assert endpoint_batch is not None
+                return oracle(endpoint_batch, rotate_from_heading(cand_rot, yaw), rows_now)
+
             cand_rot, inside = _ordered_candidates(
-                desired_rot[live], dest_rot, lo[live], hi[live], self.offsets, self.rings,
-                self.stay_in_rectangle,
+                desired_rot[live], dest_of(live), lo[live], hi[live], self.offsets, self.rings,
+                self.stay_in_rectangle, self.tie_break,
+                None if endpoint_batch is None else admissible,
             )
             n_in = inside.sum(axis=1)
             m = max(int(n_in.max()), 1)
             cand = rotate_from_heading(cand_rot[:, :m], yaw)
-            cand_ok = oracle(cand, live) & inside[:, :m]
+            cand_ok = oracle(feasible_batch, cand, live) & inside[:, :m]
             n_checked[live] = n_in
             n_feasible[live] = cand_ok.sum(axis=1)
             none = n_feasible[live] == 0
@@ -468,7 +519,8 @@ class BaseMotionPlanner:
                 samples, counts = straight_trajectory(current, ends.reshape(-1, 2),
                                                       self.trajectory_step)
                 k = samples.shape[1]
-                ok = oracle(samples.reshape(len(rows), chunk * k, 2), live[rows])
+                ok = oracle(feasible_batch, samples.reshape(len(rows), chunk * k, 2),
+                            live[rows])
                 ok = ok.reshape(len(rows), chunk, k)
                 whole = ok.all(axis=2) & has
                 if start == 0:
@@ -490,7 +542,7 @@ class BaseMotionPlanner:
 
         plan = BatchPlan(
             ok=status == BasePlanStatus.OK,
-            desired=desired,
+            desired=desired_out,
             target=target,
             status=status,
             current_base=current,
