@@ -14,7 +14,7 @@ ARGS   ?=
 export OMP_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
 
-.PHONY: setup test train evaluate bench tensorboard lint format clean
+.PHONY: setup test train bench tensorboard lint format clean
 
 $(STAMP): setup.cfg pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -29,8 +29,9 @@ setup: $(STAMP)  ## create .venv and install the pinned stack
 test: $(STAMP)  ## run the test suite
 	$(BIN)/python -m pytest
 
-train: $(STAMP)  ## train MD3QN on the default square training plate (override AGENT, ENV, SEED, ARGS)
+train: $(STAMP)  ## train MD3QN on the default square training plate, then print its metric table
 	$(BIN)/tubeclimb train --agent $(AGENT) --env $(ENV) --seed $(SEED) $(ARGS)
+	$(BIN)/tubeclimb evaluate "$${TUBECLIMB_RUNS:-runs}/$(AGENT)/$(ENV)_$(SEED)"
 
 bench: $(STAMP)  ## run every benchmark; JSON results under runs/bench/
 	$(BIN)/python bench/run_all.py
