@@ -9,9 +9,12 @@ the algorithm differs. Two environments:
   same observation and action sizes: the env costs ~nothing, so the ratio is the algorithms'.
 
 ``md3qn_shared`` (one network instead of four per-leg ones) shows what the per-leg networks
-cost. Figures are medians over interleaved repeats, ratios taken in this run. When the default
-``make train`` run folder exists, the wall-clock time it needed to reach 95 % evaluation success
-is reported too.
+cost. Every model is built and warmed up once, then timed in short chunks of ``learn`` calls,
+the models of one environment taking turns (order rotated each round), so a change of machine
+load hits all of them alike; figures are medians over the rounds. Two ratios are given: of the
+medians, and the median of the per-round ratios (adjacent chunks). When the default ``make
+train`` run folder exists, the wall-clock time it needed to reach 95 % evaluation success is
+reported too.
 
     python bench/bench_agents.py     # writes runs/bench/agents.json, prints a table (< 60 s)
 """
@@ -39,11 +42,11 @@ from tubeclimb.config.agent import DQNFamilyConfig, load_agent_config  # noqa: E
 from tubeclimb.config.base import runs_dir  # noqa: E402
 from tubeclimb.env import SWING_ONEHOT, TubeClimbEnv  # noqa: E402
 
-REPEATS = 3
+ROUNDS = 7
 WARMUP = 100  # env steps before timing (warm-up actions, first gradient steps)
-TASK_STEPS = 300  # timed steps per repeat on the task
-REPLAY_STEPS = 400  # timed steps per repeat on the replayed env
-RECORDED = 2000  # transitions recorded for the replayed env
+TASK_STEPS = 60  # timed steps per chunk on the task
+REPLAY_STEPS = 80  # timed steps per chunk on the replayed env
+RECORDED = 1000  # transitions recorded for the replayed env
 SUCCESS_TARGET = 0.95
 
 
@@ -110,12 +113,23 @@ def settings(cfg: DQNFamilyConfig) -> dict[str, Any]:
     }
 
 
-def steps_per_second(make_model: Any, make_env: Any, steps: int) -> float:
-    model = make_model(make_env())
-    model.learn(WARMUP)
+def chunk_rate(model: Any, steps: int) -> float:
+    """Training steps/s of one ``learn`` chunk continuing where the model stopped."""
     start = time.perf_counter()
     model.learn(steps, reset_num_timesteps=False)
     return steps / (time.perf_counter() - start)
+
+
+def timed_rounds(models: dict[str, Any], steps: int) -> dict[str, list[float]]:
+    """Steps/s of every model in ``ROUNDS`` rounds of one chunk each, taking turns."""
+    for model in models.values():
+        model.learn(WARMUP)
+    names = list(models)
+    rates: dict[str, list[float]] = {name: [] for name in names}
+    for r in range(ROUNDS):
+        for name in names[r % len(names) :] + names[: r % len(names)]:
+            rates[name].append(chunk_rate(models[name], steps))
+    return rates
 
 
 def time_to_success(run: Path) -> dict[str, Any]:
@@ -153,24 +167,21 @@ def main() -> dict[str, Any]:
         "task": (lambda: TubeClimbEnv(), TASK_STEPS),
         "replay": (lambda: ReplayedEnv(record, spaces), REPLAY_STEPS),
     }
-    samples: dict[str, list[float]] = {}
-    for _ in range(REPEATS):
-        for env_name, (make_env, steps) in envs.items():
-            for model_name, make_model in models.items():
-                if env_name == "task" and model_name == "md3qn_shared":
-                    continue
-                key = f"{env_name}_{model_name}_steps_per_s"
-                samples.setdefault(key, []).append(steps_per_second(make_model, make_env, steps))
-    results: dict[str, Any] = {k: statistics.median(v) for k, v in samples.items()}
-    for env_name in envs:
+    results: dict[str, Any] = {}
+    for env_name, (make_env, steps) in envs.items():
+        chosen = [m for m in models if env_name == "replay" or m != "md3qn_shared"]
+        rates = timed_rounds({m: models[m](make_env()) for m in chosen}, steps)
+        for name, samples in rates.items():
+            results[f"{env_name}_{name}_steps_per_s"] = statistics.median(samples)
         base = results[f"{env_name}_sb3_dqn_steps_per_s"]
-        results[f"{env_name}_ratio_md3qn_vs_dqn"] = results[f"{env_name}_md3qn_steps_per_s"] / base
-    results["replay_ratio_md3qn_shared_vs_dqn"] = (
-        results["replay_md3qn_shared_steps_per_s"] / results["replay_sb3_dqn_steps_per_s"]
-    )
+        for name in chosen[1:]:
+            rate = results[f"{env_name}_{name}_steps_per_s"]
+            results[f"{env_name}_ratio_{name}_vs_dqn"] = rate / base
+            paired = [a / b for a, b in zip(rates[name], rates["sb3_dqn"], strict=True)]
+            results[f"{env_name}_paired_ratio_{name}_vs_dqn"] = statistics.median(paired)
     results["target_ratio"] = 0.8
     results["n_actions"] = int(spaces[1].n)
-    results["repeats"] = REPEATS
+    results["rounds"] = ROUNDS
     results.update(time_to_success(runs_dir() / "md3qn" / "square_patch_0"))
     results["bench_seconds"] = time.perf_counter() - begin
     write_report("agents", results)

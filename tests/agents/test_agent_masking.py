@@ -6,7 +6,12 @@ import numpy as np
 import torch as th
 from gymnasium import spaces
 
-from tubeclimb.agents.masking import has_valid_action, masked_argmax, sample_valid_action
+from tubeclimb.agents.masking import (
+    has_valid_action,
+    masked_argmax,
+    sample_valid_action,
+    target_argmax,
+)
 
 
 def test_masked_argmax_by_hand() -> None:
@@ -20,6 +25,15 @@ def test_masked_argmax_by_hand() -> None:
 def test_masked_argmax_prefers_valid_even_when_invalid_values_are_huge() -> None:
     q = th.tensor([[1e30, -5.0, -7.0]])
     assert masked_argmax(q, th.tensor([[False, False, True]])).tolist() == [2]
+
+
+def test_target_argmax_by_hand_and_finite_at_dead_ends() -> None:
+    q = th.tensor([[1.0, 5.0, 3.0], [2.0, 0.0, 4.0], [0.0, 7.0, 1.0]])
+    masks = th.tensor([[True, False, True], [False, True, False], [False, False, False]])
+    chosen = target_argmax(q, masks)
+    assert chosen.shape == (3, 1)
+    assert chosen[:2, 0].tolist() == [2, 1]  # same as masked_argmax where an action is valid
+    assert th.isfinite(q.gather(1, chosen)).all()  # a dead end still indexes a real Q-value
 
 
 def test_has_valid_action() -> None:

@@ -28,6 +28,17 @@ def masked_argmax(q_values: th.Tensor, masks: th.Tensor | None) -> th.Tensor:
     return th.where(masks.any(dim=1), masked.argmax(dim=1), q_values.argmax(dim=1))
 
 
+def target_argmax(q_values: th.Tensor, masks: th.Tensor) -> th.Tensor:
+    """(B, 1) index of the best valid action for a bootstrap target; any index at dead ends.
+
+    The target path zeroes a dead end's value (:func:`has_valid_action`), so it needs no
+    fallback choice there, only a finite value to multiply: the index falls on some action of
+    the row (the all ``-inf`` row's argmax), whose Q-value is finite. Two kernels fewer than
+    :func:`masked_argmax`, once per gradient step.
+    """
+    return q_values.masked_fill(~masks, -th.inf).argmax(dim=1, keepdim=True)
+
+
 def has_valid_action(masks: th.Tensor) -> th.Tensor:
     """(B, 1) float: 1 where the state has a valid action, 0 at dead ends."""
     return masks.any(dim=1, keepdim=True).to(th.float32)

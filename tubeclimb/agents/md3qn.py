@@ -28,6 +28,7 @@ What changes against ``DQN`` and where:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any, ClassVar, Literal, TypeVar
 
 import numpy as np
@@ -41,8 +42,9 @@ from stable_baselines3.common.utils import polyak_update
 from torch.nn import functional as F
 
 from tubeclimb.agents.buffers import MaskableReplayBuffer
-from tubeclimb.agents.masking import has_valid_action, masked_argmax, sample_valid_action
-from tubeclimb.agents.policies import DEFAULT_SWING_SLICE, MD3QNPolicy
+from tubeclimb.agents.masking import has_valid_action, sample_valid_action, target_argmax
+from tubeclimb.agents.networks import LegGroups
+from tubeclimb.agents.policies import DEFAULT_SWING_SLICE, MaskedQNetwork, MD3QNPolicy
 from tubeclimb.agents.variants import variant_name
 
 SelfMD3QN = TypeVar("SelfMD3QN", bound="MD3QN")
@@ -267,15 +269,16 @@ class MD3QN(DQN):
 
         Double: the online network's (masked) argmax, valued by the target network; else the
         target network's own (masked) max. Next states without a valid action are worth 0.
+        With per-leg networks, the online and target networks share one grouping of the rows.
         """
-        target_q = self.q_net_target(next_observations)
-        masks = next_action_masks if self.use_masking else None
-        chooser = self.q_net(next_observations) if self.double_q else target_q
-        next_actions = masked_argmax(chooser, masks)
-        values = target_q.gather(1, next_actions.reshape(-1, 1))
-        if masks is not None:
-            values = values * has_valid_action(masks)
-        return values
+        groups = _shared_groups(self.q_net_target, self.q_net if self.double_q else None)
+        routed = None if groups is None else groups(next_observations)
+        target_q = _q_values(self.q_net_target, next_observations, routed)
+        chooser = _q_values(self.q_net, next_observations, routed) if self.double_q else target_q
+        if not self.use_masking or next_action_masks is None:
+            return target_q.gather(1, chooser.argmax(dim=1, keepdim=True))
+        values = target_q.gather(1, target_argmax(chooser, next_action_masks))
+        return values * has_valid_action(next_action_masks)
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         """SB3's DQN update with :meth:`next_state_values` as the bootstrap."""
@@ -332,6 +335,22 @@ def soft_update(online: list[th.Tensor], target: list[th.Tensor], tau: float) ->
     with th.no_grad():
         th._foreach_mul_(target, 1.0 - tau)
         th._foreach_add_(target, online, alpha=tau)
+
+
+def _shared_groups(
+    target: th.nn.Module, online: th.nn.Module | None
+) -> Callable[[th.Tensor], LegGroups | None] | None:
+    """``route`` of the networks' common grouping when every network involved is a
+    :class:`MaskedQNetwork` (None otherwise: each network then groups for itself)."""
+    nets = [target] if online is None else [target, online]
+    if all(isinstance(net, MaskedQNetwork) for net in nets):
+        assert isinstance(target, MaskedQNetwork)
+        return target.route
+    return None
+
+
+def _q_values(net: th.nn.Module, obs: th.Tensor, groups: LegGroups | None) -> th.Tensor:
+    return net(obs) if groups is None else net(obs, groups)
 
 
 def _batch_size(observation: np.ndarray | dict[str, np.ndarray]) -> int:

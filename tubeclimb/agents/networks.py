@@ -59,27 +59,29 @@ class StackedLinear(nn.Module):
 class LegGroups:
     """Rows of a batch grouped by leg: ``pack`` (B, F) -> (K, M, F), ``unpack`` back to (B, n).
 
-    Padding rows are zeros; they pass through the networks but are never read back.
+    Row b goes to slot ``pos[b] = leg[b] * M + rank of b among its leg's rows``, M being the
+    largest group. Both directions are then a single ``index_copy_`` / ``index_select`` on that
+    one index, built once per batch and shared by every network that sees the same rows (the
+    online and target networks on the next states). Padding rows are zeros; they pass through
+    the networks but are never read back, so they get no gradient.
     """
 
     def __init__(self, leg: th.Tensor, n_legs: int) -> None:
-        self.order = th.argsort(leg, stable=True)
-        self.sorted_leg = leg.index_select(0, self.order)
-        counts = th.bincount(leg, minlength=n_legs)
-        starts = th.cumsum(counts, 0) - counts
-        rows = th.arange(leg.shape[0], device=leg.device)
-        self.slot = rows - starts.index_select(0, self.sorted_leg)
-        self.inverse = th.empty_like(self.order)
-        self.inverse[self.order] = rows
+        # Rank of every row among the rows of its leg, in batch order, from a one-hot cumsum
+        # (a comparison, not F.one_hot, which validates its input with a device sync).
+        legs = th.arange(n_legs, device=leg.device)
+        ranks = (leg.reshape(-1, 1) == legs).cumsum(0)
+        slot = ranks.gather(1, leg.reshape(-1, 1)).reshape(-1) - 1
         self.n_legs = n_legs
-        self.width = int(counts.max())
+        self.width = int(ranks[-1].max()) if leg.numel() else 0
+        self.pos = leg * self.width + slot
 
     def pack(self, x: th.Tensor) -> th.Tensor:
-        packed = x.new_zeros(self.n_legs, self.width, x.shape[1])
-        return packed.index_put((self.sorted_leg, self.slot), x.index_select(0, self.order))
+        packed = x.new_zeros(self.n_legs * self.width, x.shape[1])
+        return packed.index_copy_(0, self.pos, x).reshape(self.n_legs, self.width, x.shape[1])
 
     def unpack(self, packed: th.Tensor) -> th.Tensor:
-        return packed[self.sorted_leg, self.slot].index_select(0, self.inverse)
+        return packed.reshape(self.n_legs * self.width, packed.shape[2]).index_select(0, self.pos)
 
 
 class LegQHead(nn.Module):
@@ -117,21 +119,28 @@ class LegQHead(nn.Module):
         n_out = n_actions + 1 if dueling else n_actions
         self.out = StackedLinear(n_legs, last, n_out) if n_legs > 1 else nn.Linear(last, n_out)
 
-    def forward(self, features: th.Tensor, leg: th.Tensor | None) -> th.Tensor:
-        out = self._raw(features, leg)
+    def forward(
+        self, features: th.Tensor, leg: th.Tensor | None, groups: LegGroups | None = None
+    ) -> th.Tensor:
+        """Q-values (B, N). ``groups`` (built from ``leg``) may be passed in when several
+        networks see the same rows, so the grouping is computed once for all of them."""
+        out = self._raw(features, leg, groups)
         if self.dueling:
             return dueling_q_values(out[:, :1], out[:, 1:])
         return out
 
-    def _raw(self, features: th.Tensor, leg: th.Tensor | None) -> th.Tensor:
+    def _raw(
+        self, features: th.Tensor, leg: th.Tensor | None, groups: LegGroups | None
+    ) -> th.Tensor:
         """Outputs (B, n_out) before aggregation, every row through its own leg's network."""
         if self.n_legs == 1:
             return self.out(self.trunk(features))
-        assert leg is not None, "per-leg networks need the swing leg of every sample"
         hidden = self.trunk(features) if self.share_trunk else features
-        if hidden.shape[0] == 1:
-            return self._one_leg(int(leg[0]), hidden)
-        groups = LegGroups(leg, self.n_legs)
+        if groups is None:
+            assert leg is not None, "per-leg networks need the swing leg of every sample"
+            if hidden.shape[0] == 1:
+                return self._one_leg(int(leg[0]), hidden)
+            groups = LegGroups(leg, self.n_legs)
         packed = groups.pack(hidden)
         if not self.share_trunk:
             packed = self.trunk(packed)

@@ -28,7 +28,7 @@ from stable_baselines3.dqn.policies import DQNPolicy, QNetwork
 from torch import nn
 
 from tubeclimb.agents.masking import as_mask_tensor, masked_argmax
-from tubeclimb.agents.networks import LegQHead
+from tubeclimb.agents.networks import LegGroups, LegQHead
 
 #: Where the swing-leg one-hot sits in TubeClimb observations (``tubeclimb.env.SWING_ONEHOT``).
 DEFAULT_SWING_SLICE = (12, 16)
@@ -94,11 +94,22 @@ class MaskedQNetwork(QNetwork):
         start, stop = self.swing_slice
         return obs[:, start:stop].argmax(dim=1)
 
-    def forward(self, obs: PyTorchObs) -> th.Tensor:
-        """Q-values (B, N); invalid actions are not masked here (only in the argmax)."""
+    def route(self, obs: th.Tensor) -> LegGroups | None:
+        """The per-leg grouping of a batch of observations, to share between networks that see
+        the same rows (None with a single network: nothing to group)."""
+        if not self.per_leg:
+            return None
+        return LegGroups(self.swing_leg(obs), N_LEGS)
+
+    def forward(self, obs: PyTorchObs, groups: LegGroups | None = None) -> th.Tensor:
+        """Q-values (B, N); invalid actions are not masked here (only in the argmax).
+
+        ``groups``: :meth:`route` of these same observations, when already computed.
+        """
         features = self.extract_features(obs, self.features_extractor)
-        leg = self.swing_leg(obs) if self.per_leg else None  # type: ignore[arg-type]
-        return self.q_net(features, leg)
+        if not self.per_leg or groups is not None:
+            return self.q_net(features, None, groups)
+        return self.q_net(features, self.swing_leg(obs))  # type: ignore[arg-type]
 
     def _predict(  # type: ignore[override]
         self,
