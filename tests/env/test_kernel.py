@@ -46,3 +46,75 @@ def test_kernel_tables_equal_numpy_tables(fixture: str, request: pytest.FixtureR
         np.testing.assert_allclose(got.desired, ref.desired, rtol=0, atol=1e-9)
         reasons |= set(np.unique(ref.reasons).tolist())
     assert {0, 6, 7, 8} <= reasons or {0, 6, 8} <= reasons, reasons  # the kernel's stages ran
+
+
+def _tables_equal(got: object, ref: object) -> None:
+    for name in ("mask", "reasons", "targets_ij"):
+        np.testing.assert_array_equal(getattr(got, name), getattr(ref, name), err_msg=name)
+    for name in ("base_target", "desired"):
+        np.testing.assert_allclose(getattr(got, name), getattr(ref, name), rtol=0, atol=1e-9,
+                                   err_msg=name)
+
+
+def test_compiled_memo_hits_equal_numpy_memo_hits(tiny_env: TubeClimbEnv) -> None:
+    """The compiled hit path (entry + this plate's codes) against the numpy route's, on the
+    same memo: every state evaluated twice per route, so the second is a hit."""
+    oracle = tiny_env.oracle
+    saved_memo, kernel = oracle.memo, oracle.kernel
+    try:
+        states = _states(tiny_env, 80, seed=47)
+        results = {}
+        for route in ("compiled", "numpy"):
+            oracle.kernel = kernel if route == "compiled" else None
+            oracle.memo = {}
+            oracle.hits = 0
+            misses = [oracle.evaluate(*s) for s in states]
+            hits = [oracle.evaluate(*s) for s in states]
+            assert oracle.hits >= len(states)
+            results[route] = (misses, hits)
+    finally:
+        oracle.memo, oracle.kernel = saved_memo, kernel
+    for got, ref in zip(sum(results["compiled"], []), sum(results["numpy"], []), strict=True):
+        _tables_equal(got, ref)
+    assert any(t.mask.any() for t in results["compiled"][1])
+
+
+def test_keepout_fallback_equals_numpy_route(tiny_env: TubeClimbEnv,
+                                             monkeypatch: pytest.MonkeyPatch) -> None:
+    """Where the kernel does not apply (near keep-outs), compiled screening + numpy geometry
+    + compiled finishing give the reference tables, with and without the memo."""
+    oracle = tiny_env.oracle
+    states = _states(tiny_env, 40, seed=5)
+    kernel = oracle.kernel
+    monkeypatch.setattr(kernel, "applies", lambda base: False)
+    for use_memo in (False, True):
+        monkeypatch.setattr(oracle, "use_memo", use_memo)
+        monkeypatch.setattr(oracle, "memo", {})
+        compiled = [oracle.evaluate(*s) for s in states]
+        monkeypatch.setattr(oracle, "kernel", None)
+        monkeypatch.setattr(oracle, "memo", {})
+        reference = [oracle.evaluate(*s) for s in states]
+        monkeypatch.setattr(oracle, "kernel", kernel)
+        for got, ref in zip(compiled, reference, strict=True):
+            _tables_equal(got, ref)
+
+
+def test_stance_table_matches_the_two_rasters(default_env: TubeClimbEnv) -> None:
+    """The cropped one-lookup table against ``certain`` and ``extent`` on every cell of a
+    random sample, inside and outside the cropped box."""
+    from tubeclimb.env.kernel import INFEASIBLE, stance_table
+
+    f = default_env.oracle.feasibility
+    table, corners = stance_table(f.certain, f.extent)
+    assert table.nbytes < f.certain.nbytes + f.extent.nbytes
+    rng = np.random.default_rng(2)
+    leg = rng.integers(0, 4, 20_000)
+    ij = rng.integers(0, f.certain.shape[1], (20_000, 2))
+    rel = ij - corners[leg]
+    inside = np.all((rel >= 0) & (rel < table.shape[1:]), axis=1)
+    got = np.full(len(leg), INFEASIBLE, dtype=np.int64)
+    got[inside] = table[leg[inside], rel[inside, 0], rel[inside, 1]]
+    want = np.where(f.certain[leg, ij[:, 0], ij[:, 1]], f.extent[leg, ij[:, 0], ij[:, 1]],
+                    INFEASIBLE)
+    np.testing.assert_array_equal(got, want)
+    assert f.certain[leg, ij[:, 0], ij[:, 1]].any() and (~inside).any()

@@ -39,14 +39,13 @@ from tubeclimb.env.observation import build_observation, observation_space
 from tubeclimb.env.reward import (
     RewardTerms,
     centroid_distances,
-    max_progress,
+    max_progress_of,
     motion_direction,
     step_reward,
 )
 from tubeclimb.env.termination import OscillationMonitor
 from tubeclimb.env.world import World, build_world
 from tubeclimb.geometry import triangle_margin
-from tubeclimb.planners.base_motion import straight_trajectory
 
 #: The default task: the CPR1000-like square training patch.
 DEFAULT_TASK = PROJECT_ROOT / "envs" / "tasks" / "square_patch.yaml"
@@ -92,6 +91,22 @@ def support_margin(point: NDArray[np.float64], tri: NDArray[np.float64]) -> floa
     return best
 
 
+def segment_samples(start: NDArray[np.float64], end: NDArray[np.float64], step: float
+                    ) -> NDArray[np.float64]:
+    """``straight_trajectory(start, end[None], step)`` of one segment as (K, 2), mm.
+
+    The same samples (same formula, first exactly ``start``, last exactly ``end``) without
+    the batch machinery, which costs tens of microseconds per call on one segment.
+    """
+    (sx, sy), (ex, ey) = start.tolist(), end.tolist()
+    dx, dy = ex - sx, ey - sy
+    n = max(1, math.ceil(math.sqrt(dx * dx + dy * dy) / step - 1e-12))
+    t = np.arange(n + 1, dtype=np.float64)[:, None] / n
+    samples = start + t * np.array([dx, dy])
+    samples[-1] = end
+    return samples
+
+
 class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
     """Free-gait foot-point selection on a tube sheet (mm, rad; see the module docstring).
 
@@ -135,6 +150,10 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
             else task.stability_threshold_mm
         )
         self._monitor = OscillationMonitor(task.termination)
+        # Constant per task: each leg's valid offsets (for d_max), each swing's support legs.
+        offsets_xy, valid = self.oracle.offsets_xy, self.oracle.leg_valid
+        self._leg_offsets = [np.ascontiguousarray(offsets_xy[valid[k]]) for k in range(4)]
+        self._support_legs = [[leg for leg in range(4) if leg != k] for k in range(4)]
         self._table: LandingTable | None = None
         self._last_start: tuple[EpisodeSpec, Any, LandingTable] | None = None
         self._spec: EpisodeSpec | None = None
@@ -187,6 +206,7 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         self._spec, self._plate = spec, plate
         self._base = np.array(spec.start_base, dtype=np.float64)
         self._feet = np.array(spec.feet_ij, dtype=np.int64)
+        self._feet_xy = self.lattice.to_xy(self._feet)
         self._goal = np.array(spec.goal, dtype=np.float64)
         self._start = self._base.copy()
         line = self._goal - self._start
@@ -223,17 +243,16 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
             return self._invalid(a)
         task = self.task
         k = self._swing
-        feet_xy = self.lattice.to_xy(self._feet)
+        feet_xy = self._feet_xy
         old_ij = self._feet[k].copy()
         new_ij = table.targets_ij[a].copy()
         new_xy = self.lattice.to_xy(new_ij)
         u = motion_direction(self._base, self._goal, self._line_dir)
-        progress = float((new_xy - feet_xy[k]) @ u)
-        d_max = max_progress(self.oracle.offsets_xy, self.oracle.leg_valid[k], u)
+        (nx, ny), (ox, oy) = new_xy.tolist(), feet_xy[k].tolist()
+        progress = (nx - ox) * float(u[0]) + (ny - oy) * float(u[1])
+        d_max = max_progress_of(self._leg_offsets[k], u)
         target = table.base_target[a].copy()
-        step_mm = self.world.planner.trajectory_step
-        samples, counts = straight_trajectory(self._base, target, step_mm)
-        trajectory = samples[0, : counts[0]]
+        trajectory = segment_samples(self._base, target, self.world.planner.trajectory_step)
         feet_new = feet_xy.copy()
         feet_new[k] = new_xy
         info: dict[str, Any] = {}
@@ -241,15 +260,17 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
             info["pybullet"] = self._verify(feet_new, target)
 
         self._feet[k] = new_ij
+        self._feet_xy = feet_new
         self._base = target
         self._swing = (k + 1) % 4
         self._steps += 1
         self._trace.append(target.copy())
-        support = np.delete(feet_new, self._swing, axis=0)
+        support = feet_new[self._support_legs[self._swing]]
         margin = support_margin(target, support)
         l_cb, l_cl = centroid_distances(support, target, self._start, self._goal)
         terms = step_reward(task.reward, self.pitch, progress, d_max, l_cb, l_cl)
-        dist = float(np.hypot(*(self._goal - target)))
+        tx, ty = target.tolist()
+        dist = math.hypot(float(self._goal[0]) - tx, float(self._goal[1]) - ty)
 
         reason: str | None = None
         terminal = 0.0
@@ -266,7 +287,7 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         terms = RewardTerms(terms.step, terms.progress, terms.centroid_base,
                             terms.centroid_line, terminal)
         reward = terms.total
-        stride = float(np.hypot(*(new_xy - feet_xy[k])))
+        stride = math.hypot(nx - ox, ny - oy)
         self._metrics.record_step(stride, margin, trajectory, reward)
         if task.verify_with_pybullet and not all(info["pybullet"]["ok"]):
             self._metrics.pybullet_rejections += 1
@@ -321,7 +342,7 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
     def _obs(self) -> NDArray[np.float32]:
         assert self._table is not None
         return build_observation(
-            self._base, self.yaw, self._goal, self.lattice.to_xy(self._feet), self._swing,
+            self._base, self.yaw, self._goal, self._feet_xy, self._swing,
             self._table.mask, self.pitch, self._bound,
         )
 

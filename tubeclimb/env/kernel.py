@@ -1,6 +1,7 @@
-"""Compiled stages 4-6 of the mask: landing check, stable desired point and base motion.
+"""The compiled mask: stages 1-3 (array lookups), 4-6 (landing check, stable desired point,
+base motion) and the result arrays of :class:`tubeclimb.env.masks.LandingTable`.
 
-The numpy route (:meth:`tubeclimb.env.masks.LandingOracle._geometry` over
+The numpy route (:meth:`tubeclimb.env.masks.LandingOracle._numpy_geometry` over
 :class:`~tubeclimb.env.fastcheck.TableFeasibility`, :mod:`tubeclimb.env.support` and
 :meth:`~tubeclimb.planners.base_motion.BaseMotionPlanner.plan_batch`) needs ~10^2 numpy calls of
 a few microseconds each per step, whatever the work; the environment must run thousands of
@@ -17,8 +18,10 @@ candidate foot-point after another, stopping each at its first failing test:
 
 Every formula is written in the numpy route's operation order, so the results agree with it to
 the last bit or so (the tests compare whole tables on many states). It holds for the stance
-tables only: near keep-out zones the environment takes the numpy route, whose checker knows
-them. Compiled once per machine (``cache=True``).
+tables only: near keep-out zones the environment takes the numpy route for stages 4-6, whose
+checker knows them. Stages 1-3 and the final arrays (:func:`table_kernel`, :func:`hit_kernel`)
+are compiled too: in numpy they cost a dozen small array calls per step, more than a memo hit's
+whole useful work. Compiled once per machine (``cache=True``).
 """
 
 from __future__ import annotations
@@ -34,6 +37,9 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 #: Reason codes written by the kernel (the values of :class:`tubeclimb.env.masks.Reason`).
+OUT_OF_WORKSPACE = 1
+NO_HOLE = 2
+OCCUPIED = 5
 LANDING_INFEASIBLE = 6
 NO_STABLE_REGION = 7
 NO_BASE_MOTION = 8
@@ -52,9 +58,11 @@ def _seg_dist(px: float, py: float, ax: float, ay: float, bx: float, by: float) 
     return gx * gx + gy * gy
 
 
-#: Columns of the per-leg parameter rows (``legs`` (4, 8)): hip x, y; link 1, 2; knee sign;
-#: lower hip limit; table origin x, y (all mm, rad).
-_HX, _HY, _L1, _L2, _KS, _QLO, _OX, _OY = range(8)
+#: Columns of the per-leg parameter rows (``legs`` (4, 10)): hip x, y; link 1, 2; knee sign;
+#: lower hip limit; table origin x, y (all mm, rad); corner cell of the cropped table.
+_HX, _HY, _L1, _L2, _KS, _QLO, _OX, _OY, _CI, _CJ = range(10)
+#: Table value of a cell that is not certainly feasible (extents are clipped to +-32000).
+INFEASIBLE = -32768
 #: Entries of ``consts``: table cell (mm), table size, link clearance (mm), split gap (0.1 mm),
 #: whether some leg pair is not split by the base y axis (1.0 / 0.0).
 _CELL, _SIZE, _CLEAR, _GAP, _OTHER = range(5)
@@ -62,18 +70,21 @@ _CELL, _SIZE, _CLEAR, _GAP, _OTHER = range(5)
 
 @numba.njit(cache=True, inline="always")
 def stance_ok(bx: float, by: float, c: float, s: float, feet: FloatArray, legs: FloatArray,
-              consts: FloatArray, certain: NDArray[np.bool_], extent: NDArray[np.int16],
+              consts: FloatArray, table: NDArray[np.int16],
               split: IntArray, links: IntArray, work: FloatArray) -> bool:
     """``TableFeasibility.feasible`` of one stance: base (bx, by), feet (4, 2), plate frame.
 
+    ``table`` (4, W0, W1) is :func:`stance_table`: the leg's x extent where its cell is
+    certainly feasible, :data:`INFEASIBLE` elsewhere, cropped to the feasible cells' box.
     ``split`` (S, 2) are the leg pairs culled by their x extents, ``links`` (K, 4) the link
     pairs (leg a, link of a, leg b, link of b) of the exact test; ``work`` (4, 6) is scratch
-    (foot in the base frame, table cell, knee), passed in because an allocation per call would
+    (foot in the base frame, extent, knee), passed in because an allocation per call would
     cost more than the test. Arguments are plain arrays, not tuples: unpacking a tuple of
     arrays costs reference counting on every call.
     """
     cell = consts[_CELL]
     size = np.int64(consts[_SIZE])
+    n0, n1 = table.shape[1], table.shape[2]
     for leg in range(4):
         x = feet[leg, 0] - bx
         y = feet[leg, 1] - by
@@ -81,21 +92,52 @@ def stance_ok(bx: float, by: float, c: float, s: float, feet: FloatArray, legs: 
         fy = -s * x + c * y
         i = min(max(np.int64(math.floor((fx - legs[leg, _OX]) / cell)), 0), size - 1)
         j = min(max(np.int64(math.floor((fy - legs[leg, _OY]) / cell)), 0), size - 1)
-        if not certain[leg, i, j]:
+        i -= np.int64(legs[leg, _CI])
+        j -= np.int64(legs[leg, _CJ])
+        if i < 0 or j < 0 or i >= n0 or j >= n1:
             return False
-        work[leg, 0], work[leg, 1], work[leg, 2], work[leg, 3] = fx, fy, i, j
+        e = table[leg, i, j]
+        if e == INFEASIBLE:
+            return False
+        work[leg, 0], work[leg, 1], work[leg, 2] = fx, fy, e
     if links.shape[0] == 0:
         return True
     close = consts[_OTHER] != 0.0
     for p in range(split.shape[0]):
         a, b = split[p, 0], split[p, 1]
-        ea = np.int32(extent[a, np.int64(work[a, 2]), np.int64(work[a, 3])])
-        eb = np.int32(extent[b, np.int64(work[b, 2]), np.int64(work[b, 3])])
-        if ea - eb < consts[_GAP]:
+        if np.int32(work[a, 2]) - np.int32(work[b, 2]) < consts[_GAP]:
             close = True
     if not close:
         return True
     return not _legs_collide(legs, consts, links, work)
+
+
+def stance_table(certain: NDArray[np.bool_], extent: NDArray[np.int16]
+                 ) -> tuple[NDArray[np.int16], IntArray]:
+    """``TableFeasibility``'s two per-leg rasters as one, cropped: (table, corners (4, 2)).
+
+    The rasters span each hip's whole reach box (4 x 1124^2 cells, 15 MB for the default
+    robot), of which a ninth is feasible. One int16 per cell (the extent, :data:`INFEASIBLE`
+    where the cell is not certainly feasible) over the box of feasible cells is a sixth of
+    that (2.4 MB, mostly cache-resident) and one lookup per leg instead of two: ~10% off the
+    kernel. Cells outside the box are infeasible, as before. (Most of a stance check that
+    passes the lookups is the exact leg-leg test, ~100 of ~130 ns: four IKs with five
+    transcendental calls each.)
+    """
+    boxes = []
+    for leg in range(certain.shape[0]):
+        ix, iy = np.nonzero(certain[leg])
+        if len(ix) == 0:
+            boxes.append((0, 0, 0, 0))
+        else:
+            boxes.append((int(ix.min()), int(iy.min()), int(ix.max()) + 1, int(iy.max()) + 1))
+    n0 = max(max(b[2] - b[0] for b in boxes), 1)
+    n1 = max(max(b[3] - b[1] for b in boxes), 1)
+    table = np.full((certain.shape[0], n0, n1), INFEASIBLE, dtype=np.int16)
+    for leg, (i0, j0, i1, j1) in enumerate(boxes):
+        sub = np.where(certain[leg, i0:i1, j0:j1], extent[leg, i0:i1, j0:j1], INFEASIBLE)
+        table[leg, : i1 - i0, : j1 - j0] = sub
+    return table, np.array([b[:2] for b in boxes], dtype=np.int64)
 
 
 @numba.njit(cache=True)
@@ -155,7 +197,7 @@ def _joint(legs: FloatArray, work: FloatArray, leg: int, point: int) -> tuple[fl
 @numba.njit(cache=True)
 def _path_ok(bx: float, by: float, ex: float, ey: float, step: float, c: float, s: float,
              feet: FloatArray, legs: FloatArray, consts: FloatArray,
-             certain: NDArray[np.bool_], extent: NDArray[np.int16], split: IntArray,
+             table: NDArray[np.int16], split: IntArray,
              links: IntArray, work: FloatArray) -> bool:
     """Every sample of ``straight_trajectory(base, end, step)`` feasible (end included)."""
     dx, dy = ex - bx, ey - by
@@ -166,7 +208,7 @@ def _path_ok(bx: float, by: float, ex: float, ey: float, step: float, c: float, 
             px, py = ex, ey
         else:
             px, py = bx + t * dx, by + t * dy
-        if not stance_ok(px, py, c, s, feet, legs, consts, certain, extent, split, links, work):
+        if not stance_ok(px, py, c, s, feet, legs, consts, table, split, links, work):
             return False
     return True
 
@@ -275,7 +317,7 @@ def _snap(x: float, y: float, nrm: FloatArray, off: FloatArray, basis: FloatArra
 def geometry_kernel(
     base: FloatArray, feet_xy: FloatArray, swing: int, dest: FloatArray, idx: IntArray,
     offsets_xy: FloatArray, c: float, s: float, sup_params: Any, planner_params: Any,
-    legs: FloatArray, consts: FloatArray, certain: NDArray[np.bool_], extent: NDArray[np.int16],
+    legs: FloatArray, consts: FloatArray, table: NDArray[np.int16],
     split: IntArray, links: IntArray,
     reasons: NDArray[np.int8], desired: FloatArray, target: FloatArray,
 ) -> None:
@@ -297,10 +339,10 @@ def geometry_kernel(
     work = np.empty((4, 6))
 
     def ok_at(x: float, y: float) -> bool:  # the whole stance with the base at (x, y)
-        return stance_ok(x, y, c, s, feet, legs, consts, certain, extent, split, links, work)
+        return stance_ok(x, y, c, s, feet, legs, consts, table, split, links, work)
 
     def path_ok(x: float, y: float) -> bool:  # every sample of the straight path to (x, y)
-        return _path_ok(bx, by, x, y, step, c, s, feet, legs, consts, certain, extent, split,
+        return _path_ok(bx, by, x, y, step, c, s, feet, legs, consts, table, split,
                         links, work)
 
     for a in idx:
@@ -357,6 +399,124 @@ def geometry_kernel(
                 break
 
 
+@numba.njit(cache=True)
+def plate_kernel(feet_ij: IntArray, swing: int, offsets: IntArray, codes: NDArray[np.int8],
+                 lo: IntArray, plate: NDArray[np.int8]) -> None:
+    """Stage 2: the plate's own code of every target hole into ``plate`` (N,), from the
+    :class:`tubeclimb.env.masks.PlateCodes` grid ``codes`` with corner ``lo`` (NO_HOLE off it)."""
+    n0, n1 = codes.shape
+    u0, v0 = feet_ij[swing, 0] - lo[0], feet_ij[swing, 1] - lo[1]
+    for a in range(offsets.shape[0]):
+        u, v = u0 + offsets[a, 0], v0 + offsets[a, 1]
+        plate[a] = codes[u, v] if 0 <= u < n0 and 0 <= v < n1 else NO_HOLE
+
+
+@numba.njit(cache=True)
+def screen_kernel(
+    feet_ij: IntArray, swing: int, offsets: IntArray, valid: NDArray[np.bool_],
+    codes: NDArray[np.int8], lo: IntArray, rel: NDArray[np.int8], plate: NDArray[np.int8],
+) -> None:
+    """Stages 1-3 of every candidate: ``rel`` (N,) the workspace and occupancy codes (the
+    memoised, plate-independent part), ``plate`` (N,) the plate's codes (:func:`plate_kernel`).
+
+    The numpy route spends ~10 array calls of a few microseconds each on what is one pass here.
+    """
+    plate_kernel(feet_ij, swing, offsets, codes, lo, plate)
+    fi, fj = feet_ij[swing, 0], feet_ij[swing, 1]
+    for a in range(offsets.shape[0]):
+        if not valid[a]:
+            rel[a] = OUT_OF_WORKSPACE
+            continue
+        ci, cj = fi + offsets[a, 0], fj + offsets[a, 1]
+        occupied = offsets[a, 0] == 0 and offsets[a, 1] == 0
+        for leg in range(4):
+            if leg != swing and feet_ij[leg, 0] == ci and feet_ij[leg, 1] == cj:
+                occupied = True
+        rel[a] = OCCUPIED if occupied else 0
+
+
+@numba.njit(cache=True)
+def todo_indices(rel: NDArray[np.int8], plate: NDArray[np.int8], skip_blocked: bool) -> IntArray:
+    """Candidates that reach the geometric stages (plate-blocked ones skipped if asked)."""
+    idx = np.empty(rel.shape[0], dtype=np.int64)
+    k = 0
+    for a in range(rel.shape[0]):
+        if rel[a] == 0 and not (skip_blocked and plate[a] != 0):
+            idx[k] = a
+            k += 1
+    return idx[:k]
+
+
+@numba.njit(cache=True, inline="always")
+def _final_reason(rel: int, plate: int) -> int:
+    """The plate's code comes after the workspace in the reason order, before the rest."""
+    return plate if plate != 0 and rel != OUT_OF_WORKSPACE else rel
+
+
+@numba.njit(cache=True)
+def finish_kernel(rel: NDArray[np.int8], plate: NDArray[np.int8], raw_target: FloatArray,
+                  reasons: NDArray[np.int8], mask: NDArray[np.bool_], target: FloatArray) -> None:
+    """Final ``reasons``, ``mask`` and ``target`` (``raw_target`` where landable, else NaN)
+    from the relative reasons and the plate's codes."""
+    for a in range(rel.shape[0]):
+        r = _final_reason(rel[a], plate[a])
+        reasons[a] = r
+        mask[a] = r == 0
+        if r == 0:
+            target[a, 0], target[a, 1] = raw_target[a, 0], raw_target[a, 1]
+        else:
+            target[a, 0] = target[a, 1] = np.nan
+
+
+@numba.njit(cache=True)
+def hit_kernel(
+    feet_ij: IntArray, swing: int, offsets: IntArray, codes: NDArray[np.int8], lo: IntArray,
+    rel: NDArray[np.int8], landable: IntArray, rel_target: FloatArray, ref: FloatArray,
+    plate: NDArray[np.int8], reasons: NDArray[np.int8], mask: NDArray[np.bool_],
+    target: FloatArray, desired: FloatArray,
+) -> None:
+    """The table of a memo hit: entry (``rel``, ``landable``, their targets relative to the
+    swing foot ``ref``) plus this plate's codes. Desired points are not memoised (NaN)."""
+    plate_kernel(feet_ij, swing, offsets, codes, lo, plate)
+    for a in range(rel.shape[0]):
+        r = _final_reason(rel[a], plate[a])
+        reasons[a] = r
+        mask[a] = r == 0
+        target[a, 0] = target[a, 1] = desired[a, 0] = desired[a, 1] = np.nan
+    for k in range(landable.shape[0]):
+        a = landable[k]
+        if mask[a]:
+            target[a, 0] = rel_target[k, 0] + ref[0]
+            target[a, 1] = rel_target[k, 1] + ref[1]
+
+
+@numba.njit(cache=True)
+def table_kernel(
+    base: FloatArray, feet_ij: IntArray, feet_xy: FloatArray, swing: int, dest: FloatArray,
+    offsets: IntArray, offsets_xy: FloatArray, valid: NDArray[np.bool_],
+    codes: NDArray[np.int8], lo: IntArray, skip_blocked: bool,
+    c: float, s: float, sup_params: Any, planner_params: Any,
+    legs: FloatArray, consts: FloatArray, table: NDArray[np.int16],
+    split: IntArray, links: IntArray,
+    rel: NDArray[np.int8], plate: NDArray[np.int8], desired: FloatArray, raw_target: FloatArray,
+    reasons: NDArray[np.int8], mask: NDArray[np.bool_], target: FloatArray,
+) -> None:
+    """The whole table of one state in one call: stages 1-3 (:func:`screen_kernel`), 4-6
+    (:func:`geometry_kernel`) and the plate on top (:func:`finish_kernel`).
+
+    ``rel``, ``desired`` and ``raw_target`` get the plate-independent results (what the memo
+    keeps); ``desired`` and ``raw_target`` must come in NaN-filled. One dispatch instead of
+    four: a numba call costs microseconds of argument checking.
+    """
+    screen_kernel(feet_ij, swing, offsets, valid, codes, lo, rel, plate)
+    idx = todo_indices(rel, plate, skip_blocked)
+    if idx.shape[0]:
+        geometry_kernel(base, feet_xy, swing, dest, idx, offsets_xy, c, s, sup_params,
+                        planner_params, legs, consts, table, split, links, rel,
+                        desired, raw_target)
+    finish_kernel(rel, plate, raw_target, reasons, mask, target)
+
+
 class KernelGeometry:
     """The arrays the kernel needs, gathered once per oracle from its parts (mm, rad).
 
@@ -372,15 +532,15 @@ class KernelGeometry:
                              "stay_in_rectangle=True")
         self.c, self.s = float(np.cos(yaw)), float(np.sin(yaw))
         f, rb = feasibility, feasibility.robot
+        table, corners = stance_table(f.certain, f.extent)
         legs = np.column_stack([
             rb.hips, rb.link1, rb.link2, rb.knee_sign, np.asarray(rb.hip_limits)[:, 0],
-            f.origins,
+            f.origins, corners,
         ]).astype(np.float64)
         consts = np.array([f.cell, f.size, f.clearance, f._split_gap, bool(f.other_pairs)],
                           dtype=np.float64)
         self.tab = (
-            np.ascontiguousarray(legs), consts, np.ascontiguousarray(f.certain),
-            np.ascontiguousarray(f.extent),
+            np.ascontiguousarray(legs), consts, table,
             np.array(f.split_pairs, dtype=np.int64).reshape(-1, 2),
             np.column_stack(f._link_pairs).astype(np.int64).reshape(-1, 4),
         )
@@ -405,9 +565,11 @@ class KernelGeometry:
         ko = self.keepouts
         return ko is None or bool(np.min(ko.distance(base)) > self.keepout_clear)
 
-    def run(self, base: FloatArray, feet_xy: FloatArray, swing: int, dest: FloatArray,
-            idx: IntArray, offsets_xy: FloatArray, reasons: NDArray[np.int8],
-            desired: FloatArray, target: FloatArray) -> None:
-        """Stages 4-6 for candidates ``idx`` (see :func:`geometry_kernel`), in place."""
-        geometry_kernel(base, feet_xy, swing, dest, idx, offsets_xy, self.c, self.s,
-                        self.sup, self.plan, *self.tab, reasons, desired, target)
+    def table(self, base: FloatArray, feet_ij: IntArray, feet_xy: FloatArray, swing: int,
+              dest: FloatArray, offsets: IntArray, offsets_xy: FloatArray,
+              valid: NDArray[np.bool_], codes: NDArray[np.int8], lo: IntArray,
+              skip_blocked: bool, out: tuple) -> None:
+        """Stages 1-6 and the plate on top, into ``out`` = (rel, plate, desired, raw_target,
+        reasons, mask, target) (see :func:`table_kernel`)."""
+        table_kernel(base, feet_ij, feet_xy, swing, dest, offsets, offsets_xy, valid, codes, lo,
+                     skip_blocked, self.c, self.s, self.sup, self.plan, *self.tab, *out)

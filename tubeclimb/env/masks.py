@@ -246,9 +246,9 @@ class LandingOracle:
             )
         self._inv_basis = np.linalg.inv(self.basis)
         self._codes: dict[int, tuple[Any, PlateCodes]] = {}
-        #: state key -> (geometric reasons (N,) int8 bytes, landable actions, their targets
-        #: relative to the swing foot (K, 2) mm)
-        self.memo: dict[tuple, tuple[bytes, IntArray, FloatArray]] = {}
+        #: state key -> (plate-independent reasons (N,) int8, landable actions, their targets
+        #: relative to the swing foot (K, 2) mm): ~N + 24 K bytes, ready for the hit path
+        self.memo: dict[tuple, tuple[NDArray[np.int8], IntArray, FloatArray]] = {}
         self.hits = 0
         self.misses = 0
 
@@ -303,32 +303,22 @@ class LandingOracle:
         self, plate: Any, base: FloatArray, feet_ij: IntArray, swing: int, goal: FloatArray
     ) -> LandingTable:
         """The landing table of the state (base mm, feet ij, swing leg) toward ``goal`` (mm)."""
-        ref_ij = feet_ij[swing]
-        cand = ref_ij + self.offsets
+        if self.kernel is not None:
+            return self._evaluate_compiled(plate, base, feet_ij, swing, goal)
+        cand = feet_ij[swing] + self.offsets
         plate_codes = self._plate_codes(plate).lookup(cand)
-        dest, dest_key = self.destination(base, goal, ref_ij)
-        ref = self.basis @ ref_ij
-        use_memo = self._memo_allowed(base)
-        entry = key = None
-        if use_memo:
-            rel_base = (round((base[0] - ref[0]) * _KEY_SCALE),
-                        round((base[1] - ref[1]) * _KEY_SCALE))
-            key = (swing, (feet_ij - ref_ij).tobytes(), rel_base, dest_key)
-            entry = self.memo.get(key)
+        dest, ref, use_memo, key, entry = self._lookup(base, feet_ij, swing, goal)
         if entry is None:
             self.misses += 1
             reasons, target, desired = self._relative_table(
                 base, feet_ij, swing, dest, None if use_memo else plate_codes == Reason.LANDABLE
             )
             if use_memo:
-                if len(self.memo) >= self.max_memo:
-                    self.memo.clear()
-                landable = np.flatnonzero(reasons == Reason.LANDABLE)
-                self.memo[key] = (reasons.tobytes(), landable, target[landable] - ref)
+                self._store(key, reasons.copy(), target, ref)  # ``reasons`` changes below
         else:
             self.hits += 1
-            rel_bytes, landable, rel_target = entry
-            reasons = np.frombuffer(rel_bytes, dtype=np.int8).copy()
+            rel_reasons, landable, rel_target = entry
+            reasons = rel_reasons.copy()
             target = np.full((self.n_actions, 2), np.nan)
             target[landable] = rel_target + ref
             desired = np.full((self.n_actions, 2), np.nan)
@@ -341,6 +331,82 @@ class LandingOracle:
             swing=swing, mask=mask, reasons=reasons, targets_ij=cand, desired=desired,
             base_target=target,
         )
+
+    @staticmethod
+    def _memo_key(base: FloatArray, ref: FloatArray, feet_ij: IntArray, swing: int,
+                  dest_key: tuple) -> tuple:
+        """The relative state: swing leg, feet and base relative to the swing foot, destination."""
+        rel_base = (round((base[0] - ref[0]) * _KEY_SCALE), round((base[1] - ref[1]) * _KEY_SCALE))
+        return (swing, (feet_ij - feet_ij[swing]).tobytes(), rel_base, dest_key)
+
+    def _store(self, key: tuple, rel: NDArray[np.int8], target: FloatArray, ref: FloatArray
+               ) -> None:
+        """Memoise a relative table: its reasons, landable actions and their relative targets."""
+        if len(self.memo) >= self.max_memo:
+            self.memo.clear()
+        landable = np.flatnonzero(rel == 0)
+        self.memo[key] = (rel, landable, target[landable] - ref)
+
+    def _evaluate_compiled(
+        self, plate: Any, base: FloatArray, feet_ij: IntArray, swing: int, goal: FloatArray
+    ) -> LandingTable:
+        """:meth:`evaluate` with stages 1-6 and the result arrays in :mod:`.kernel`.
+
+        The same tables as the numpy route (tests compare them); a memo hit costs one compiled
+        call, a miss one more where the tables decide alone (no keep-out zone near), else the
+        numpy geometry between the compiled screening and finishing.
+        """
+        from tubeclimb.env import kernel as kn
+
+        n = self.n_actions
+        codes = self._plate_codes(plate)
+        dest, ref, use_memo, key, entry = self._lookup(base, feet_ij, swing, goal)
+        plate_c = np.empty(n, dtype=np.int8)
+        reasons = np.empty(n, dtype=np.int8)
+        mask = np.empty(n, dtype=bool)
+        target = np.empty((n, 2))
+        if entry is not None:
+            self.hits += 1
+            desired = np.empty((n, 2))
+            kn.hit_kernel(feet_ij, swing, self.offsets, codes.codes, codes.lo, *entry, ref,
+                          plate_c, reasons, mask, target, desired)
+        else:
+            self.misses += 1
+            rel = np.empty(n, dtype=np.int8)
+            desired = np.full((n, 2), np.nan)
+            raw = np.full((n, 2), np.nan)
+            feet_xy = self.lattice.to_xy(feet_ij)
+            valid = self.leg_valid[swing]
+            if self.kernel.applies(base):
+                self.kernel.table(base, feet_ij, feet_xy, swing, dest, self.offsets,
+                                  self.offsets_xy, valid, codes.codes, codes.lo, not use_memo,
+                                  (rel, plate_c, desired, raw, reasons, mask, target))
+            else:
+                kn.screen_kernel(feet_ij, swing, self.offsets, valid, codes.codes, codes.lo, rel,
+                                 plate_c)
+                idx = kn.todo_indices(rel, plate_c, not use_memo)
+                if len(idx):
+                    self._numpy_geometry(base, feet_xy, swing, dest, idx, rel, desired, raw)
+                kn.finish_kernel(rel, plate_c, raw, reasons, mask, target)
+            if use_memo:
+                self._store(key, rel, raw, ref)
+        return LandingTable(
+            swing=swing, mask=mask, reasons=reasons, targets_ij=feet_ij[swing] + self.offsets,
+            desired=desired, base_target=target,
+        )
+
+    def _lookup(self, base: FloatArray, feet_ij: IntArray, swing: int, goal: FloatArray
+                ) -> tuple[FloatArray, FloatArray, bool, tuple | None, tuple | None]:
+        """Destination, swing foot (mm), whether the memo applies, its key and entry (or None)."""
+        ref_ij = feet_ij[swing]
+        dest, dest_key = self.destination(base, goal, ref_ij)
+        ref = self.basis @ ref_ij
+        use_memo = self._memo_allowed(base)
+        key = entry = None
+        if use_memo:
+            key = self._memo_key(base, ref, feet_ij, swing, dest_key)
+            entry = self.memo.get(key)
+        return dest, ref, use_memo, key, entry
 
     def _relative_table(
         self,
@@ -370,14 +436,15 @@ class LandingOracle:
             todo &= free
         idx = np.flatnonzero(todo)
         if len(idx):
-            self._geometry(base, feet_ij, swing, dest, idx, reasons, desired, target)
+            self._numpy_geometry(base, self.lattice.to_xy(feet_ij), swing, dest, idx, reasons,
+                                 desired, target)
         return reasons, target, desired
 
     # ------------------------------------------------------------------ geometric stages
-    def _geometry(
+    def _numpy_geometry(
         self,
         base: FloatArray,
-        feet_ij: IntArray,
+        feet_xy: FloatArray,
         swing: int,
         dest: FloatArray,
         idx: IntArray,
@@ -385,12 +452,7 @@ class LandingOracle:
         desired: FloatArray,
         target: FloatArray,
     ) -> None:
-        """Stages 4-6 for candidates ``idx``: fill reasons, desired points and base targets."""
-        feet_xy = self.lattice.to_xy(feet_ij)
-        if self.kernel is not None and self.kernel.applies(base):
-            self.kernel.run(base, feet_xy, swing, dest, idx, self.offsets_xy, reasons, desired,
-                            target)
-            return
+        """Stages 4-6 by the numpy route (the reference, and the route near keep-outs)."""
         feet_new = np.repeat(feet_xy[None], len(idx), axis=0)
         feet_new[:, swing] = feet_xy[swing] + self.offsets_xy[idx]
         land = self.feasibility.landing(base, feet_new)

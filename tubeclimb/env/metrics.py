@@ -14,6 +14,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -23,6 +24,8 @@ from numpy.typing import NDArray
 from tubeclimb.geometry import point_segment_distance
 
 FloatArray = NDArray[np.float64]
+#: Smallest squared segment length (mm^2): a zero-length segment is its start point.
+_EPS = 1e-12
 
 
 @dataclass
@@ -42,10 +45,25 @@ class EpisodeMetrics:
 
     def __post_init__(self) -> None:
         self.deviations.append(self.deviation(self.start[None])[0])
+        ax, ay = float(self.start[0]), float(self.start[1])
+        ux, uy = float(self.goal[0]) - ax, float(self.goal[1]) - ay
+        self._segment = (ax, ay, ux, uy, max(ux * ux + uy * uy, _EPS))
 
     def deviation(self, points: FloatArray) -> FloatArray:
         """Distances (mm) of ``points`` (K, 2) to the start-goal segment."""
         return point_segment_distance(points, self.start, self.goal)
+
+    def _deviations(self, points: list[list[float]]) -> list[float]:
+        """:meth:`deviation` of a few points as plain floats (the per-step path: a trajectory
+        has a handful of samples, too few for numpy to pay off)."""
+        ax, ay, ux, uy, den = self._segment
+        out = []
+        for x, y in points:
+            px, py = x - ax, y - ay
+            t = min(max((px * ux + py * uy) / den, 0.0), 1.0)
+            dx, dy = px - t * ux, py - t * uy
+            out.append(math.sqrt(dx * dx + dy * dy))
+        return out
 
     def record_step(
         self, stride: float, margin: float, trajectory: FloatArray, reward: float
@@ -54,7 +72,7 @@ class EpisodeMetrics:
         self.steps += 1
         self.strides.append(stride)
         self.margins.append(margin)
-        self.deviations.extend(self.deviation(trajectory[1:]).tolist())
+        self.deviations.extend(self._deviations(trajectory[1:].tolist()))
         self.episode_return += reward
 
     def record_invalid(self, reward: float) -> None:

@@ -14,11 +14,11 @@ the pitch so the same network sizes suit every plate.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
-
-from tubeclimb.geometry import to_base
 
 GOAL_SLICE = slice(0, 2)
 YAW_SLICE = slice(2, 4)
@@ -48,13 +48,22 @@ def build_observation(
     pitch: float,
     distance_bound: float,
 ) -> NDArray[np.float32]:
-    """The observation vector of one state (clipped into the space's distance bound)."""
+    """The observation vector of one state (clipped into the space's distance bound).
+
+    Twelve numbers from five points: plain floats, since numpy's per-call overhead on arrays
+    this small costs more than the arithmetic (the environment builds one per step).
+    """
     obs = np.zeros(MASK_START + mask.shape[0], dtype=np.float32)
-    rel = to_base(np.vstack([goal[None], feet_xy]), base, yaw) / pitch
-    rel = np.clip(rel, -distance_bound, distance_bound)
-    obs[GOAL_SLICE] = rel[0]
-    obs[YAW_SLICE] = (np.cos(yaw), np.sin(yaw))
-    obs[FEET_SLICE] = rel[1:].reshape(-1)
+    c, s = math.cos(yaw), math.sin(yaw)
+    bx, by = float(base[0]), float(base[1])
+    head: list[float] = []
+    for x, y in [(float(goal[0]), float(goal[1])), *feet_xy.tolist()]:
+        dx, dy = x - bx, y - by
+        for v in ((c * dx + s * dy) / pitch, (-s * dx + c * dy) / pitch):
+            head.append(min(max(v, -distance_bound), distance_bound))
+    obs[GOAL_SLICE] = head[:2]
+    obs[YAW_SLICE] = (c, s)
+    obs[FEET_SLICE] = head[2:]
     obs[SWING_ONEHOT.start + swing] = 1.0
     obs[MASK_SLICE] = mask
     return obs

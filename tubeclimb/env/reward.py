@@ -25,6 +25,7 @@ coefficients mean the same on every plate.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,12 +64,16 @@ class RewardTerms:
 
 
 def motion_direction(base: FloatArray, goal: FloatArray, fallback: FloatArray) -> FloatArray:
-    """Unit vector from ``base`` to ``goal``; ``fallback`` (a unit vector) when they coincide."""
-    delta = np.asarray(goal, dtype=np.float64) - np.asarray(base, dtype=np.float64)
-    norm = float(np.hypot(delta[0], delta[1]))
+    """Unit vector from ``base`` to ``goal``; ``fallback`` (a unit vector) when they coincide.
+
+    Plain floats: per step this is a 2-vector, for which numpy's call overhead is most of the
+    cost.
+    """
+    dx, dy = float(goal[0]) - float(base[0]), float(goal[1]) - float(base[1])
+    norm = math.hypot(dx, dy)
     if norm < 1e-9:
         return np.asarray(fallback, dtype=np.float64)
-    return delta / norm
+    return np.array([dx / norm, dy / norm])
 
 
 def max_progress(offsets_xy: FloatArray, valid: NDArray[np.bool_], direction: FloatArray) -> float:
@@ -77,30 +82,40 @@ def max_progress(offsets_xy: FloatArray, valid: NDArray[np.bool_], direction: Fl
     If no valid offset moves forward at all (never on a sane workspace), the longest offset is
     used so the progress term stays bounded.
     """
-    along = offsets_xy[valid] @ direction
+    return max_progress_of(offsets_xy[valid], direction)
+
+
+def max_progress_of(valid_offsets_xy: FloatArray, direction: FloatArray) -> float:
+    """:func:`max_progress` over the leg's valid offsets (K, 2) already selected (mm).
+
+    The environment selects them once per leg instead of at every step.
+    """
+    along = valid_offsets_xy @ direction
     if along.size and float(along.max()) > 1e-9:
         return float(along.max())
-    lengths = np.linalg.norm(offsets_xy[valid], axis=-1) if along.size else np.ones(1)
+    lengths = np.linalg.norm(valid_offsets_xy, axis=-1) if along.size else np.ones(1)
     return float(max(lengths.max(), 1e-9))
 
 
 def point_line_distance(point: FloatArray, line_a: FloatArray, line_b: FloatArray) -> float:
     """Distance (mm) from ``point`` to the infinite line through ``line_a`` and ``line_b``."""
-    d = np.asarray(line_b, dtype=np.float64) - np.asarray(line_a, dtype=np.float64)
-    norm = float(np.hypot(d[0], d[1]))
-    rel = np.asarray(point, dtype=np.float64) - line_a
+    ax, ay = float(line_a[0]), float(line_a[1])
+    dx, dy = float(line_b[0]) - ax, float(line_b[1]) - ay
+    rx, ry = float(point[0]) - ax, float(point[1]) - ay
+    norm = math.hypot(dx, dy)
     if norm < 1e-9:
-        return float(np.hypot(rel[0], rel[1]))
-    return abs(float(d[0] * rel[1] - d[1] * rel[0])) / norm
+        return math.hypot(rx, ry)
+    return abs(dx * ry - dy * rx) / norm
 
 
 def centroid_distances(
     support_tri: FloatArray, base: FloatArray, line_a: FloatArray, line_b: FloatArray
 ) -> tuple[float, float]:
     """``(l_cb, l_cl)`` in mm for the support triangle (3, 2) and the base after the motion."""
-    centroid = np.asarray(support_tri, dtype=np.float64).mean(axis=0)
-    l_cb = float(np.hypot(*(centroid - base)))
-    return l_cb, point_line_distance(centroid, line_a, line_b)
+    (ax, ay), (bx, by), (cx, cy) = np.asarray(support_tri, dtype=np.float64).tolist()
+    centroid = (((ax + bx) + cx) / 3.0, ((ay + by) + cy) / 3.0)
+    l_cb = math.hypot(centroid[0] - float(base[0]), centroid[1] - float(base[1]))
+    return l_cb, point_line_distance(centroid, line_a, line_b)  # type: ignore[arg-type]
 
 
 def step_reward(
