@@ -174,14 +174,34 @@ class BaseMotionConfig(StrictModel):
     )
 
 
+LegName = Literal["lf", "rf", "rb", "lb"]
+
+
 class EvalEpisodeConfig(StrictModel):
-    """One fixed evaluation case: start base position, goal and plugging seed."""
+    """One fixed evaluation case: start base position, goal, plugging seed, optional start holes.
+
+    ``feet`` lets an inspection engineer start from the stance the robot really stands in (as
+    read off the plugging map's row/column addresses) instead of the holes nearest the nominal
+    feet around ``start``.
+    """
 
     start: tuple[float, float] = Field(description="Start base position in the plate frame, mm.")
     goal: tuple[float, float] = Field(description="Goal (target base position), plate frame, mm.")
     plugging_seed: int | None = Field(
         None, description="Seed of the random plugging of this case (ignored without plugging)."
     )
+    feet: dict[LegName, tuple[int, int]] | None = Field(
+        None,
+        description="Start hole (row, column) of each leg lf, rf, rb, lb; None: the holes nearest "
+        "the nominal feet around start. Each must be a free hole (not plugged, not in a keep-out).",
+    )
+
+    @model_validator(mode="after")
+    def _all_four_feet(self) -> EvalEpisodeConfig:
+        if self.feet is not None and len(self.feet) != 4:
+            missing = [leg for leg in ("lf", "rf", "rb", "lb") if leg not in self.feet]
+            raise ValueError(f"feet needs all four legs lf, rf, rb, lb (missing: {missing})")
+        return self
 
 
 class EvaluationConfig(StrictModel):

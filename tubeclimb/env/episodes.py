@@ -82,6 +82,8 @@ class EpisodeSampler:
         self.robot = robot
         self.feasible = feasible
         self.plate_for = plate_for
+        #: Names the task in one-line errors; the environment sets the task file's path.
+        self.source = f"task {task.name}"
         self.yaw = float(task.base_yaw_rad)
         self.threshold = float(task.stability_threshold_mm)
         self.subdivisions = 16
@@ -164,11 +166,45 @@ class EpisodeSampler:
         for k, case in enumerate(ev.episodes):
             seed = case.plugging_seed if self.task.plugging is not None else None
             plate = self.plate_for(seed)
-            stance = self.stance_at(np.asarray(case.start, dtype=np.float64), plate)
+            start = np.asarray(case.start, dtype=np.float64)
+            if case.feet is None:
+                stance = self.stance_at(start, plate)
+            else:
+                feet_ij = start_holes(case.feet, plate, f"{self.source}: evaluation.episodes.{k}")
+                stance = self.stance_with(start, feet_ij, plate)
             if stance is None:
                 raise ConfigError(
-                    f"task {self.task.name}: evaluation.episodes.{k}.start: no valid stance "
+                    f"{self.source}: evaluation.episodes.{k}.start: no valid stance "
                     f"around {case.start} mm on this plate"
                 )
             out.append(EpisodeSpec(stance[0], stance[1], np.asarray(case.goal, float), seed))
         return out
+
+    def stance_with(
+        self, base_xy: FloatArray, feet_ij: IntArray, plate: Any
+    ) -> tuple[FloatArray, IntArray] | None:
+        """The given stance (base mm, feet holes) when it stands with the first swing's margin."""
+        feet_xy = plate.lattice.to_xy(feet_ij)
+        if not bool(self.feasible(base_xy[None], feet_xy[None])[0]):
+            return None
+        if float(triangle_margin(base_xy, feet_xy[1:4])) < self.threshold:
+            return None
+        return base_xy, feet_ij
+
+
+def start_holes(feet: dict[str, tuple[int, int]], plate: Any, source: str) -> IntArray:
+    """Lattice coordinates (4, 2) of explicit start holes given as (row, column) per leg.
+
+    A hole that cannot take a toe (off the plate, plugged, in a keep-out) or one shared by two
+    feet is a user mistake in the task file: one line naming the key and what is allowed.
+    """
+    legs = ("lf", "rf", "rb", "lb")
+    rowcol = np.array([feet[leg] for leg in legs], dtype=np.int64)
+    feet_ij = plate.lattice.rowcol_to_ij(rowcol)
+    for leg, ij in zip(legs, feet_ij, strict=True):
+        problem = plate.foothold_problem(ij)
+        if problem is not None:
+            raise ConfigError(f"{source}.feet.{leg}: {problem}; a foot needs a free hole")
+    if len({tuple(int(v) for v in rc) for rc in rowcol}) < 4:
+        raise ConfigError(f"{source}.feet: two feet share a hole; each foot needs its own hole")
+    return feet_ij

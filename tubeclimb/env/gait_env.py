@@ -56,16 +56,19 @@ INVALID = "invalid_action"
 TRUNCATED = "max_steps"
 
 
-def load_env_task(config: str | Path | TaskConfig | None) -> tuple[TaskConfig, Path]:
-    """A task config from a path, a task name (``envs/tasks/<name>.yaml``) or a model."""
+def load_env_task(config: str | Path | TaskConfig | None) -> tuple[TaskConfig, Path, str]:
+    """A task from a path, a task name (``envs/tasks/<name>.yaml``) or a model.
+
+    Returns the task, the folder its relative paths resolve against, and the name of its source
+    (the file, or ``task <name>``) for one-line errors.
+    """
     if isinstance(config, TaskConfig):
-        return config, PROJECT_ROOT
-    if config is None:
-        return load_task(DEFAULT_TASK)
-    path = Path(config)
+        return config, PROJECT_ROOT, f"task {config.name}"
+    path = DEFAULT_TASK if config is None else Path(config)
     if path.suffix not in (".yaml", ".yml") and not path.exists():
         path = PROJECT_ROOT / "envs" / "tasks" / f"{config}.yaml"
-    return load_task(path)
+    task, base_dir = load_task(path)
+    return task, base_dir, str(path)
 
 
 def support_margin(point: NDArray[np.float64], tri: NDArray[np.float64]) -> float:
@@ -123,7 +126,7 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         verify_with_pybullet: bool | None = None,
         mask_cache: bool | None = None,
     ) -> None:
-        task, base_dir = load_env_task(config)
+        task, base_dir, source = load_env_task(config)
         updates: dict[str, Any] = {}
         if verify_with_pybullet is not None:
             updates["verify_with_pybullet"] = verify_with_pybullet
@@ -136,6 +139,7 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         self.task = task
         self.render_mode = render_mode
         self.world: World = build_world(task, base_dir)
+        self.world.sampler.source = source
         self.oracle = self.world.oracle
         self.lattice = self.world.plate.lattice
         self.pitch = float(self.lattice.pitch)
