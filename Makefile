@@ -14,7 +14,7 @@ ARGS   ?=
 export OMP_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
 
-.PHONY: setup test train bench tensorboard lint format clean
+.PHONY: setup test train bench figures tensorboard lint format clean
 
 $(STAMP): setup.cfg pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -35,6 +35,9 @@ train: $(STAMP)  ## train MD3QN on the default square training plate, then print
 
 bench: $(STAMP)  ## run every benchmark; JSON results under runs/bench/
 	$(BIN)/python bench/run_all.py
+
+figures: $(STAMP)  ## regenerate the README pictures in docs/
+	$(BIN)/python -c "from tubeclimb.env.render import save_stance_png; save_stance_png('docs/stance_square_patch.png', task='square_patch', seed=0); save_stance_png('docs/stance_pybullet.png', task='square_patch', seed=0, pybullet=True)"
 
 tensorboard: $(STAMP)  ## serve runs/ on http://127.0.0.1:6006
 	$(BIN)/tensorboard --logdir runs --host 127.0.0.1 --port 6006
