@@ -118,3 +118,57 @@ def test_stance_table_matches_the_two_rasters(default_env: TubeClimbEnv) -> None
                     INFEASIBLE)
     np.testing.assert_array_equal(got, want)
     assert f.certain[leg, ij[:, 0], ij[:, 1]].any() and (~inside).any()
+
+
+@pytest.mark.parametrize("fixture", ["tiny_env", "default_env"])
+def test_compiled_start_placement_equals_numpy_route(fixture: str,
+                                                     request: pytest.FixtureRequest) -> None:
+    """Start bases of the compiled placement against ``place_numpy``: the same verdict on
+    every stance (accepted and rejected ones), the same base; ties would have to lie within
+    1e-9 mm of the region's boundary, and none occur here."""
+    from tubeclimb.geometry import to_world
+
+    env: TubeClimbEnv = request.getfixturevalue(fixture)
+    smp, plate = env.world.sampler, env.world.plate
+    assert smp.place != smp.place_numpy
+    rng = np.random.default_rng(8)
+    verdicts = []
+    for _ in range(1500):
+        xy = smp._draw_start(rng, plate)
+        feet_xy = plate.lattice.to_xy(
+            plate.lattice.nearest_ij(to_world(smp._nominal, xy, smp.yaw)))
+        feet_xy = feet_xy + rng.normal(0, 40, (4, 2)) * (rng.random() < 0.5)
+        centred = feet_xy.mean(axis=0) - smp._nominal_mean + rng.normal(0, 20, 2)
+        got, want = smp.place(feet_xy, centred, plate), smp.place_numpy(feet_xy, centred, plate)
+        assert (got is None) == (want is None)
+        if want is not None:
+            np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
+        verdicts.append(want is not None)
+    assert any(verdicts) and not all(verdicts)
+
+
+def test_closed_form_knees_equal_ik_knees(default_env: TubeClimbEnv) -> None:
+    """Knees by circle intersection against the IK + FK route on feet of feasible cells, and
+    the leg-leg verdict against the IK-knee verdict on stances near the clearance."""
+    from tubeclimb.env import kernel as kn
+
+    f = default_env.oracle.feasibility
+    legs, consts, _, _, links = default_env.oracle.kernel.tab
+    rng = np.random.default_rng(4)
+    cells = [np.argwhere(f.certain[leg]) for leg in range(4)]
+    worst, verdicts = 0.0, []
+    for _ in range(4000):
+        work = np.zeros((4, 6))
+        for leg in range(4):
+            ij = cells[leg][rng.integers(len(cells[leg]))]
+            work[leg, :2] = f.origins[leg] + (ij + rng.random(2)) * f.cell
+        ref = work.copy()
+        kn._knees_trig(legs, ref)
+        closed = work.copy()
+        if kn._knees(legs, closed):
+            worst = max(worst, float(np.abs(closed[:, 4:] - ref[:, 4:]).max()))
+        got = kn._legs_collide(legs, consts, links, work)
+        assert got == kn._links_collide(legs, consts, links, ref)
+        verdicts.append(got)
+    assert worst < 1e-9
+    assert any(verdicts) and not all(verdicts)

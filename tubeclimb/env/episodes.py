@@ -66,7 +66,7 @@ class EpisodeSampler:
     random plugging); ``feasible(base (M, 2), feet (M, 4, 2)) -> (M,) bool`` is the stance
     test (the environment's, so starts obey the same model as every step); ``accept(spec,
     plate)`` is an extra test the environment adds (the first swing leg must have a landable
-    foot-point).
+    foot-point). ``place`` replaces :meth:`place_numpy` (the same rule, compiled).
     """
 
     def __init__(
@@ -76,6 +76,7 @@ class EpisodeSampler:
         robot: Any,
         feasible: Callable[[FloatArray, FloatArray], NDArray[np.bool_]],
         plate_for: Callable[[int | None], Any],
+        place: Callable[[FloatArray, FloatArray, Any], FloatArray | None] | None = None,
     ) -> None:
         self.task = task
         self.base_plate = base_plate
@@ -89,6 +90,9 @@ class EpisodeSampler:
         self.subdivisions = 16
         self._nominal = np.asarray(robot.nominal_feet, dtype=np.float64)
         self._nominal_mean = to_world(self._nominal.mean(axis=0), np.zeros(2), self.yaw)
+        #: ``place(feet_xy, centred, plate) -> base | None``: the start base of a stance
+        #: (:meth:`place_numpy`, or a compiled twin of it).
+        self.place = place if place is not None else self.place_numpy
 
     def stance_at(self, base_xy: FloatArray, plate: Any) -> tuple[FloatArray, IntArray] | None:
         """The start stance around ``base_xy`` (mm) on ``plate``: (base, feet ij), or None."""
@@ -100,19 +104,28 @@ class EpisodeSampler:
             return None
         feet_xy = lattice.to_xy(feet_ij)
         centred = feet_xy.mean(axis=0) - self._nominal_mean
+        base = self.place(feet_xy, centred, plate)
+        return None if base is None else (base, feet_ij)
+
+    def place_numpy(self, feet_xy: FloatArray, centred: FloatArray, plate: Any
+                    ) -> FloatArray | None:
+        """The start base of feet ``feet_xy`` (4, 2) around ``centred`` (mm), or None.
+
+        The reference route of :attr:`place` (numpy, :mod:`tubeclimb.env.support`).
+        """
         # A centred base has margin 0 in every support triangle (it lies on both diagonals):
         # shift the weight onto the first support triangle, as before any first swing.
         normals, offsets = support_halfplanes(feet_xy[None, 1:4], self.yaw, 0.0, self.threshold)
         base, ok = project_onto_region(centred, normals, offsets)
         if not ok[0]:
             return None
-        basis = np.column_stack([lattice.a1, lattice.a2])
+        basis = np.column_stack([plate.lattice.a1, plate.lattice.a2])
         base = snap_inside(base, normals, offsets, basis, self.subdivisions)[0]
         if not bool(self.feasible(base[None], feet_xy[None])[0]):
             return None
         if float(triangle_margin(base, feet_xy[1:4])) < self.threshold:
             return None
-        return base, feet_ij
+        return base
 
     def goal_ok(self, goal: FloatArray, plate: Any) -> bool:
         """A goal is usable when the nominal stance around it has four distinct free holes."""

@@ -120,9 +120,8 @@ def stance_table(certain: NDArray[np.bool_], extent: NDArray[np.int16]
     robot), of which a ninth is feasible. One int16 per cell (the extent, :data:`INFEASIBLE`
     where the cell is not certainly feasible) over the box of feasible cells is a sixth of
     that (2.4 MB, mostly cache-resident) and one lookup per leg instead of two: ~10% off the
-    kernel. Cells outside the box are infeasible, as before. (Most of a stance check that
-    passes the lookups is the exact leg-leg test, ~100 of ~130 ns: four IKs with five
-    transcendental calls each.)
+    kernel. Cells outside the box are infeasible, as before. (The exact leg-leg test runs on a
+    few percent of the stances in practice; its knees are closed-form, see :func:`_knees`.)
     """
     boxes = []
     for leg in range(certain.shape[0]):
@@ -140,13 +139,70 @@ def stance_table(certain: NDArray[np.bool_], extent: NDArray[np.int16]
     return table, np.array([b[:2] for b in boxes], dtype=np.int64)
 
 
+#: Half-width (mm) of the band around the clearance in which a link distance from the
+#: closed-form knees is not trusted to fall on the same side as the reference route's: such a
+#: stance is decided again with the reference (trigonometric) knees. The two knees agree to
+#: ~1e-12 mm where the closed form applies (:data:`_MIN_H2`), so the band is generous.
+_TIE = 1e-6
+#: Smallest (h / link 1)^2 of a closed-form knee: below it the leg is nearly stretched (or
+#: folded), the knee's offset from the hip-foot line is ill-conditioned, and the
+#: trigonometric route is taken, as the reference does.
+_MIN_H2 = 1e-4
+
+
 @numba.njit(cache=True)
 def _legs_collide(legs: FloatArray, consts: FloatArray, links: IntArray, work: FloatArray) -> bool:
     """The exact leg-leg test of ``TableFeasibility._collide`` for the feet in ``work``.
 
-    IK (no margins), FK, capsule centre-line distances. A separate, not inlined function: with
-    this code inlined, the table lookups before it ran six times slower.
+    Knees in closed form (:func:`_knees`), capsule centre-line distances; a stance with a
+    distance within :data:`_TIE` of the clearance, or a leg the closed form does not serve, is
+    decided with the reference knees (:func:`_knees_trig`), so the verdict is the reference's.
+    A separate, not inlined function: with this code inlined, the table lookups before it ran
+    six times slower.
     """
+    if not _knees(legs, work):
+        _knees_trig(legs, work)
+        return _links_collide(legs, consts, links, work)
+    tie = _links_tie(legs, consts, links, work)
+    if tie == 0:
+        return False
+    if tie == 1:
+        return True
+    _knees_trig(legs, work)
+    return _links_collide(legs, consts, links, work)
+
+
+@numba.njit(cache=True, inline="always")
+def _knees(legs: FloatArray, work: FloatArray) -> bool:
+    """Knees into ``work[:, 4:6]`` by intersecting the two link circles, no trigonometry.
+
+    With d the hip-foot distance and u its direction, the knee is hip + a u - k h perp(u),
+    a = (L1^2 - L2^2 + d^2) / (2 d), h = sqrt(L1^2 - a^2), perp the +90 degree rotation and k
+    the knee sign (the IK's branch: q2 = k |q2| puts the knee on the clockwise side of the
+    hip-foot line for k > 0). False when some leg is unreachable or ill-conditioned
+    (:data:`_MIN_H2`): the caller then takes the trigonometric route.
+    """
+    for leg in range(4):
+        l1, l2 = legs[leg, _L1], legs[leg, _L2]
+        dx, dy = work[leg, 0] - legs[leg, _HX], work[leg, 1] - legs[leg, _HY]
+        r2 = dx * dx + dy * dy
+        if r2 <= 0.0:
+            return False
+        d = math.sqrt(r2)
+        a = (l1 * l1 - l2 * l2 + r2) / (2.0 * d)
+        h2 = l1 * l1 - a * a
+        if not h2 >= _MIN_H2 * l1 * l1:
+            return False
+        h = math.sqrt(h2) * legs[leg, _KS]
+        ux, uy = dx / d, dy / d
+        work[leg, 4] = legs[leg, _HX] + a * ux + h * uy
+        work[leg, 5] = legs[leg, _HY] + a * uy - h * ux
+    return True
+
+
+@numba.njit(cache=True)
+def _knees_trig(legs: FloatArray, work: FloatArray) -> None:
+    """Knees into ``work[:, 4:6]`` as the reference computes them: IK (no margins), then FK."""
     for leg in range(4):
         l1, l2 = legs[leg, _L1], legs[leg, _L2]
         dx, dy = work[leg, 0] - legs[leg, _HX], work[leg, 1] - legs[leg, _HY]
@@ -160,28 +216,55 @@ def _legs_collide(legs: FloatArray, consts: FloatArray, links: IntArray, work: F
             q1 = 0.0  # unreachable: numpy's nan_to_num of the NaN angle
         work[leg, 4] = legs[leg, _HX] + l1 * math.cos(q1)
         work[leg, 5] = legs[leg, _HY] + l1 * math.sin(q1)
-    for k in range(links.shape[0]):
-        a, la, b, lb = links[k, 0], links[k, 1], links[k, 2], links[k, 3]
-        # link 0 runs hip -> knee, link 1 knee -> foot
-        p0x, p0y = _joint(legs, work, a, la)
-        p1x, p1y = _joint(legs, work, a, la + 1)
-        q0x, q0y = _joint(legs, work, b, lb)
-        q1x, q1y = _joint(legs, work, b, lb + 1)
-        d2 = min(
-            min(_seg_dist(p0x, p0y, q0x, q0y, q1x, q1y), _seg_dist(p1x, p1y, q0x, q0y, q1x, q1y)),
-            min(_seg_dist(q0x, q0y, p0x, p0y, p1x, p1y), _seg_dist(q1x, q1y, p0x, p0y, p1x, p1y)),
-        )
-        dist = math.sqrt(d2)
-        dpx, dpy, dqx, dqy = p1x - p0x, p1y - p0y, q1x - q0x, q1y - q0y
-        c1 = dpx * (q0y - p0y) - dpy * (q0x - p0x)
-        c2 = dpx * (q1y - p0y) - dpy * (q1x - p0x)
-        c3 = dqx * (p0y - q0y) - dqy * (p0x - q0x)
-        c4 = dqx * (p1y - q0y) - dqy * (p1x - q0x)
-        if c1 * c2 < 0.0 and c3 * c4 < 0.0:
-            dist = 0.0
-        if dist < consts[_CLEAR]:
+
+
+@numba.njit(cache=True, inline="always")
+def _link_distance(legs: FloatArray, work: FloatArray, links: IntArray, k: int) -> float:
+    """Centre-line distance of link pair ``k`` (0 when the segments cross)."""
+    a, la, b, lb = links[k, 0], links[k, 1], links[k, 2], links[k, 3]
+    # link 0 runs hip -> knee, link 1 knee -> foot
+    p0x, p0y = _joint(legs, work, a, la)
+    p1x, p1y = _joint(legs, work, a, la + 1)
+    q0x, q0y = _joint(legs, work, b, lb)
+    q1x, q1y = _joint(legs, work, b, lb + 1)
+    d2 = min(
+        min(_seg_dist(p0x, p0y, q0x, q0y, q1x, q1y), _seg_dist(p1x, p1y, q0x, q0y, q1x, q1y)),
+        min(_seg_dist(q0x, q0y, p0x, p0y, p1x, p1y), _seg_dist(q1x, q1y, p0x, p0y, p1x, p1y)),
+    )
+    dist = math.sqrt(d2)
+    dpx, dpy, dqx, dqy = p1x - p0x, p1y - p0y, q1x - q0x, q1y - q0y
+    c1 = dpx * (q0y - p0y) - dpy * (q0x - p0x)
+    c2 = dpx * (q1y - p0y) - dpy * (q1x - p0x)
+    c3 = dqx * (p0y - q0y) - dqy * (p0x - q0x)
+    c4 = dqx * (p1y - q0y) - dqy * (p1x - q0x)
+    if c1 * c2 < 0.0 and c3 * c4 < 0.0:
+        dist = 0.0
+    return dist
+
+
+@numba.njit(cache=True)
+def _links_collide(legs: FloatArray, consts: FloatArray, links: IntArray, work: FloatArray
+                   ) -> bool:
+    """Some link pair closer than the clearance, with the knees in ``work``."""
+    for k in range(links.shape[0]):  # noqa: SIM110 (a loop compiles; a generator would not)
+        if _link_distance(legs, work, links, k) < consts[_CLEAR]:
             return True
     return False
+
+
+@numba.njit(cache=True)
+def _links_tie(legs: FloatArray, consts: FloatArray, links: IntArray, work: FloatArray) -> int:
+    """1 if some link pair is clearly closer than the clearance, 0 if none comes within
+    :data:`_TIE` of it, -1 otherwise (undecided: a tie)."""
+    clear = consts[_CLEAR]
+    tie = False
+    for k in range(links.shape[0]):
+        dist = _link_distance(legs, work, links, k)
+        if dist < clear - _TIE:
+            return 1
+        if dist < clear + _TIE:
+            tie = True
+    return -1 if tie else 0
 
 
 @numba.njit(cache=True, inline="always")
@@ -399,6 +482,69 @@ def geometry_kernel(
                 break
 
 
+@numba.njit(cache=True, inline="always")
+def _point_seg(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
+    """``tubeclimb.geometry.point_segment_distance`` of one point, same operation order."""
+    abx, aby = bx - ax, by - ay
+    apx, apy = px - ax, py - ay
+    t = min(max((apx * abx + apy * aby) / max(abx * abx + aby * aby, 1e-12), 0.0), 1.0)
+    dx, dy = apx - t * abx, apy - t * aby
+    return math.sqrt(dx * dx + dy * dy)
+
+
+@numba.njit(cache=True)
+def triangle_margin_of(px: float, py: float, tri: FloatArray) -> float:
+    """``tubeclimb.geometry.triangle_margin`` of one point in one triangle (3, 2), mm."""
+    x0, y0, x1, y1, x2, y2 = tri[0, 0], tri[0, 1], tri[1, 0], tri[1, 1], tri[2, 0], tri[2, 1]
+    dist = min(min(_point_seg(px, py, x0, y0, x1, y1), _point_seg(px, py, x1, y1, x2, y2)),
+               _point_seg(px, py, x2, y2, x0, y0))
+    area2 = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)
+    sign = 1.0 if area2 > 0.0 else (-1.0 if area2 < 0.0 else 0.0)
+    c0 = ((x1 - x0) * (py - y0) - (y1 - y0) * (px - x0)) * sign
+    c1 = ((x2 - x1) * (py - y1) - (y2 - y1) * (px - x1)) * sign
+    c2 = ((x0 - x2) * (py - y2) - (y0 - y2) * (px - x2)) * sign
+    inside = c0 > 0.0 and c1 > 0.0 and c2 > 0.0 and abs(area2) > 1e-12
+    return dist if inside else -dist
+
+
+@numba.njit(cache=True)
+def start_base_kernel(feet_xy: FloatArray, centre: FloatArray, c: float, s: float,
+                      threshold: float, basis: FloatArray, inv: FloatArray, sub: float,
+                      out: FloatArray) -> bool:
+    """The start base of a stance (``EpisodeSampler.stance_at``'s placement) into ``out`` (2,).
+
+    The nearest point to ``centre`` of the first swing's stable region (support triangle of
+    feet 1-3 shrunk by ``threshold``, inside the feet's bounding rectangle), snapped to the
+    refined lattice grid, and whether it exists and keeps margin >= threshold. All mm, plate
+    frame; the same helpers as the mask (:func:`_halfplanes`, :func:`_project`, :func:`_snap`).
+    """
+    sup = np.ascontiguousarray(feet_xy[1:4])
+    nrm = np.empty((7, 2))
+    off = np.empty(7)
+    _halfplanes(sup, c, s, 0.0, threshold, 0.0, 0.0, np.inf, False, nrm, off)
+    px, py, ok = _project(centre[0], centre[1], nrm, off)
+    if not ok:
+        return False
+    px, py = _snap(px, py, nrm, off, basis, inv, sub)
+    out[0], out[1] = px, py
+    return triangle_margin_of(px, py, sup) >= threshold
+
+
+@numba.njit(cache=True)
+def start_stance_kernel(feet_xy: FloatArray, centre: FloatArray, c: float, s: float,
+                        threshold: float, basis: FloatArray, inv: FloatArray, sub: float,
+                        check: bool, legs: FloatArray, consts: FloatArray,
+                        table: NDArray[np.int16], split: IntArray, links: IntArray,
+                        out: FloatArray) -> bool:
+    """:func:`start_base_kernel`, then (``check``) the stance at that base (:func:`stance_ok`)."""
+    if not start_base_kernel(feet_xy, centre, c, s, threshold, basis, inv, sub, out):
+        return False
+    if not check:
+        return True
+    work = np.empty((4, 6))
+    return stance_ok(out[0], out[1], c, s, feet_xy, legs, consts, table, split, links, work)
+
+
 @numba.njit(cache=True)
 def plate_kernel(feet_ij: IntArray, swing: int, offsets: IntArray, codes: NDArray[np.int8],
                  lo: IntArray, plate: NDArray[np.int8]) -> None:
@@ -559,6 +705,24 @@ class KernelGeometry:
         # of the current base, or on a segment to it: within twice the reach.
         reach = float(np.max(np.linalg.norm(rb.hips, axis=1) + rb.link1 + rb.link2))
         self.keepout_clear = float(feasibility.keepout_radius) + 2.0 * reach
+
+    def start_base(self, feet_xy: FloatArray, centre: FloatArray, threshold: float,
+                   feasible: Any) -> FloatArray | None:
+        """The start base of a stance (``EpisodeSampler.place_numpy``'s rule), or None.
+
+        ``feasible(base (1, 2), feet (1, 4, 2))`` decides the stance where the tables do not
+        (near keep-out zones)."""
+        out = np.empty(2)
+        feet = np.ascontiguousarray(feet_xy, dtype=np.float64)
+        centre = np.ascontiguousarray(centre, dtype=np.float64)
+        basis, inv, sub = self.sup[5], self.sup[6], self.sup[7]
+        near = not self.applies(centre)  # the start base lies within reach of the centre
+        if not start_stance_kernel(feet, centre, self.c, self.s, float(threshold), basis, inv,
+                                   sub, not near, *self.tab, out):
+            return None
+        if near and not bool(feasible(out[None], feet[None])[0]):
+            return None
+        return out
 
     def applies(self, base: FloatArray) -> bool:
         """Whether the tables decide every stance of this state (no keep-out zone near)."""
