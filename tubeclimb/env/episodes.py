@@ -90,6 +90,9 @@ class EpisodeSampler:
         self.subdivisions = 16
         self._nominal = np.asarray(robot.nominal_feet, dtype=np.float64)
         self._nominal_mean = to_world(self._nominal.mean(axis=0), np.zeros(2), self.yaw)
+        #: The nominal feet rotated into the plate frame: ``+ centre`` is ``to_world(nominal,
+        #: centre, yaw)`` to the bit, one array call instead of a dozen per start or goal draw.
+        self._nominal_world = to_world(self._nominal, np.zeros(2), self.yaw)
         #: ``place(feet_xy, centred, plate) -> base | None``: the start base of a stance
         #: (:meth:`place_numpy`, or a compiled twin of it).
         self.place = place if place is not None else self.place_numpy
@@ -97,7 +100,7 @@ class EpisodeSampler:
     def stance_at(self, base_xy: FloatArray, plate: Any) -> tuple[FloatArray, IntArray] | None:
         """The start stance around ``base_xy`` (mm) on ``plate``: (base, feet ij), or None."""
         lattice = plate.lattice
-        feet_ij = lattice.nearest_ij(to_world(self._nominal, base_xy, self.yaw))
+        feet_ij = lattice.nearest_ij(self._nominal_world + base_xy)
         if len({(int(i), int(j)) for i, j in feet_ij}) < 4:
             return None
         if not bool(np.all(plate.is_free(feet_ij))):
@@ -129,7 +132,7 @@ class EpisodeSampler:
 
     def goal_ok(self, goal: FloatArray, plate: Any) -> bool:
         """A goal is usable when the nominal stance around it has four distinct free holes."""
-        feet_ij = plate.lattice.nearest_ij(to_world(self._nominal, goal, self.yaw))
+        feet_ij = plate.lattice.nearest_ij(self._nominal_world + goal)
         if len({(int(i), int(j)) for i, j in feet_ij}) < 4:
             return False
         return bool(np.all(plate.is_free(feet_ij)))

@@ -64,14 +64,22 @@ _HX, _HY, _L1, _L2, _KS, _QLO, _OX, _OY, _CI, _CJ = range(10)
 #: Table value of a cell that is not certainly feasible (extents are clipped to +-32000).
 INFEASIBLE = -32768
 #: Entries of ``consts``: table cell (mm), table size, link clearance (mm), split gap (0.1 mm),
-#: whether some leg pair is not split by the base y axis (1.0 / 0.0).
-_CELL, _SIZE, _CLEAR, _GAP, _OTHER = range(5)
+#: whether some leg pair is not split by the base y axis (1.0 / 0.0), 1 / cell when that is
+#: exact (the cell a power of two: then ``x * (1 / cell) == x / cell`` bit for bit), else 0.
+_CELL, _SIZE, _CLEAR, _GAP, _OTHER, _INV_CELL = range(6)
+
+
+def exact_reciprocal(x: float) -> float:
+    """``1 / x`` when multiplying by it equals dividing by ``x`` exactly (x a power of two,
+    away from overflow), else 0.0 (the kernel then divides)."""
+    mantissa, _ = math.frexp(x)
+    return 1.0 / x if x > 0.0 and mantissa == 0.5 and math.isfinite(1.0 / x) else 0.0
 
 
 @numba.njit(cache=True, inline="always")
 def stance_ok(bx: float, by: float, c: float, s: float, feet: FloatArray, legs: FloatArray,
               consts: FloatArray, table: NDArray[np.int16],
-              split: IntArray, links: IntArray, work: FloatArray) -> bool:
+              split: IntArray, links: IntArray, work: FloatArray, first: int = 0) -> bool:
     """``TableFeasibility.feasible`` of one stance: base (bx, by), feet (4, 2), plate frame.
 
     ``table`` (4, W0, W1) is :func:`stance_table`: the leg's x extent where its cell is
@@ -80,18 +88,26 @@ def stance_ok(bx: float, by: float, c: float, s: float, feet: FloatArray, legs: 
     pairs (leg a, link of a, leg b, link of b) of the exact test; ``work`` (4, 6) is scratch
     (foot in the base frame, extent, knee), passed in because an allocation per call would
     cost more than the test. Arguments are plain arrays, not tuples: unpacking a tuple of
-    arrays costs reference counting on every call.
+    arrays costs reference counting on every call. The legs are looked up from ``first`` on
+    (the verdict does not depend on the order): the mask starts with the swing leg, the only
+    one that moved, so a rejected landing is seen after one lookup instead of up to four.
     """
     cell = consts[_CELL]
+    inv_cell = consts[_INV_CELL]
     size = np.int64(consts[_SIZE])
     n0, n1 = table.shape[1], table.shape[2]
-    for leg in range(4):
+    for k in range(4):
+        leg = (first + k) & 3
         x = feet[leg, 0] - bx
         y = feet[leg, 1] - by
         fx = c * x + s * y
         fy = -s * x + c * y
-        i = min(max(np.int64(math.floor((fx - legs[leg, _OX]) / cell)), 0), size - 1)
-        j = min(max(np.int64(math.floor((fy - legs[leg, _OY]) / cell)), 0), size - 1)
+        if inv_cell > 0.0:
+            u, w = (fx - legs[leg, _OX]) * inv_cell, (fy - legs[leg, _OY]) * inv_cell
+        else:
+            u, w = (fx - legs[leg, _OX]) / cell, (fy - legs[leg, _OY]) / cell
+        i = min(max(np.int64(math.floor(u)), 0), size - 1)
+        j = min(max(np.int64(math.floor(w)), 0), size - 1)
         i -= np.int64(legs[leg, _CI])
         j -= np.int64(legs[leg, _CJ])
         if i < 0 or j < 0 or i >= n0 or j >= n1:
@@ -281,17 +297,23 @@ def _joint(legs: FloatArray, work: FloatArray, leg: int, point: int) -> tuple[fl
 def _path_ok(bx: float, by: float, ex: float, ey: float, step: float, c: float, s: float,
              feet: FloatArray, legs: FloatArray, consts: FloatArray,
              table: NDArray[np.int16], split: IntArray,
-             links: IntArray, work: FloatArray) -> bool:
-    """Every sample of ``straight_trajectory(base, end, step)`` feasible (end included)."""
+             links: IntArray, work: FloatArray, first: int, end_known: bool) -> bool:
+    """Every sample of ``straight_trajectory(base, end, step)`` feasible (end included).
+
+    The caller has checked the first sample (the base itself: the landing stance) and, with
+    ``end_known``, the last. The rest are tested from the end back toward the start: a path
+    fails where it leaves the feasible region, which it enters at the known-good start, so
+    the far samples fail soonest. The verdict is that of testing them all in any order.
+    """
     dx, dy = ex - bx, ey - by
     n = max(1, np.int64(math.ceil(math.sqrt(dx * dx + dy * dy) / step - 1e-12)))
-    for i in range(n + 1):
+    for i in range(n - 1 if end_known else n, 0, -1):
         t = i / n
         if t >= 1.0:
             px, py = ex, ey
         else:
             px, py = bx + t * dx, by + t * dy
-        if not stance_ok(px, py, c, s, feet, legs, consts, table, split, links, work):
+        if not stance_ok(px, py, c, s, feet, legs, consts, table, split, links, work, first):
             return False
     return True
 
@@ -422,11 +444,11 @@ def geometry_kernel(
     work = np.empty((4, 6))
 
     def ok_at(x: float, y: float) -> bool:  # the whole stance with the base at (x, y)
-        return stance_ok(x, y, c, s, feet, legs, consts, table, split, links, work)
+        return stance_ok(x, y, c, s, feet, legs, consts, table, split, links, work, swing)
 
-    def path_ok(x: float, y: float) -> bool:  # every sample of the straight path to (x, y)
+    def path_ok(x: float, y: float, end_known: bool) -> bool:  # the straight path to (x, y)
         return _path_ok(bx, by, x, y, step, c, s, feet, legs, consts, table, split,
-                        links, work)
+                        links, work, swing, end_known)
 
     for a in idx:
         feet[swing, 0] = feet_xy[swing, 0] + offsets_xy[a, 0]
@@ -460,12 +482,12 @@ def geometry_kernel(
         reasons[a] = NO_BASE_MOTION
         if hi0 < lo0 or hi1 < lo1:
             continue
-        if _inside(px, py, nrm, off) and path_ok(px, py):
+        # Every path starts at the landing stance, feasible (checked above): the planner's
+        # START_INFEASIBLE cannot occur, and no path needs its first sample tested again.
+        if _inside(px, py, nrm, off) and ok_at(px, py) and path_ok(px, py, True):
             reasons[a] = 0
             target[a, 0], target[a, 1] = px, py
             continue
-        if not ok_at(bx, by):
-            continue  # START_INFEASIBLE
         d0 = c * px + s * py
         d1 = -s * px + c * py
         for g in range(grid.shape[0]):
@@ -476,7 +498,7 @@ def geometry_kernel(
             ey = s * u0 + c * u1
             if not _inside(ex, ey, nrm, off) or not ok_at(ex, ey):
                 continue
-            if path_ok(ex, ey):
+            if path_ok(ex, ey, True):
                 reasons[a] = 0
                 target[a, 0], target[a, 1] = ex, ey
                 break
@@ -683,8 +705,8 @@ class KernelGeometry:
             rb.hips, rb.link1, rb.link2, rb.knee_sign, np.asarray(rb.hip_limits)[:, 0],
             f.origins, corners,
         ]).astype(np.float64)
-        consts = np.array([f.cell, f.size, f.clearance, f._split_gap, bool(f.other_pairs)],
-                          dtype=np.float64)
+        consts = np.array([f.cell, f.size, f.clearance, f._split_gap, bool(f.other_pairs),
+                           exact_reciprocal(float(f.cell))], dtype=np.float64)
         self.tab = (
             np.ascontiguousarray(legs), consts, table,
             np.array(f.split_pairs, dtype=np.int64).reshape(-1, 2),

@@ -26,6 +26,8 @@ LatticeKind = Literal["square", "triangular"]
 
 #: The four corners of the lattice cell holding a point, as offsets from its floor corner.
 _CELL_CORNERS = np.array([[0, 0], [1, 0], [0, 1], [1, 1]], dtype=np.int64)
+#: Up to this many points, :meth:`Lattice.nearest_ij` runs in plain floats.
+_FEW = 8
 
 
 @dataclass(frozen=True)
@@ -103,11 +105,29 @@ class Lattice:
         inside them, so the nearest lattice point is a vertex of the triangle holding the point.
         """
         pts = np.asarray(xy, dtype=np.float64)
+        if pts.ndim == 2 and pts.shape[0] <= _FEW and pts.shape[1] == 2:
+            return self._nearest_few(pts)
         base = np.floor(self.to_frac(pts)).astype(np.int64)
         cand = base[..., None, :] + _CELL_CORNERS  # (..., 4, 2)
         d2 = np.sum((self.to_xy(cand) - pts[..., None, :]) ** 2, axis=-1)
         best = np.argmin(d2, axis=-1)
         return np.take_along_axis(cand, best[..., None, None], axis=-2)[..., 0, :]
+
+    def _nearest_few(self, pts: NDArray[np.float64]) -> NDArray[np.int64]:
+        """:meth:`nearest_ij` of a few points (K, 2): the same two matrix products on the same
+        arrays (so the same rounding, whatever the BLAS does), the floor, squared distances and
+        first smallest in plain floats, instead of ~20 array calls that cost ~100 us on a
+        handful of points (the environment asks for four at every start and goal draw)."""
+        cand = []
+        for f0, f1 in self.to_frac(pts).tolist():
+            i, j = math.floor(f0), math.floor(f1)
+            cand.append(((i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)))
+        corners_xy = self.to_xy(np.array(cand, dtype=np.int64).reshape(-1, 4, 2)).tolist()
+        best = []
+        for corners, xy, (x, y) in zip(cand, corners_xy, pts.tolist(), strict=True):
+            d2 = [(cx - x) ** 2 + (cy - y) ** 2 for cx, cy in xy]
+            best.append(corners[d2.index(min(d2))])
+        return np.array(best, dtype=np.int64).reshape(-1, 2)
 
     def ij_to_rowcol(self, ij: ArrayLike) -> NDArray[np.int64]:
         """User-facing (row, column) addresses of lattice coordinates (..., 2)."""
