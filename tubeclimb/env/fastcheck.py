@@ -6,19 +6,19 @@ environment that must run thousands of steps per second. Most of what it decides
 and depends only on the foot position in the base frame (IK within the joint limits, links
 clear of the body), so that part is tabulated once per robot on a raster of ``cell`` mm:
 
-- 1 = the check accepts all four corners of the cell: the whole cell is feasible (up to slivers
-  of ~cell^2 / (8 R) mm, R >= 8 mm the smallest curvature radius of a constraint boundary,
-  i.e. ~0.01 mm, fifty times below the checker's own 0.5 mm margin),
-- 0 = all four corners rejected: infeasible,
-- 2 = mixed: undecided; such stances go to the analytic checker.
+- certain: the check accepts all four corners of the cell, so the whole cell is feasible (up
+  to slivers of ~cell^2 / (8 R) mm, R >= 8 mm the smallest curvature radius of a constraint
+  boundary, i.e. ~0.01 mm, well below the checker's own safety margin);
+- any other cell (some or all corners rejected) counts as infeasible. That is conservative:
+  a shell of at most one cell of feasible foot positions next to a boundary is lost, and what
+  the table accepts the analytic checker (and PyBullet) accepts too.
 
 Leg-leg collisions depend on two feet at once and are not tabulated. Pairs of legs whose swept
 regions (over all tabulated-feasible cells, grown by the link clearance) cannot meet are
-skipped; for the others a stance whose two legs' hip-knee-foot boxes come within the clearance
-goes to the analytic checker. Keep-out zones are not translation invariant: the environment
-calls the analytic checker directly near them. The result is the analytic checker's verdict,
-only faster. Tables are cached under ``runs/cache/`` keyed by the robot description, the
-checker margins, the cell size and :data:`TABLE_VERSION`.
+skipped; for the others a stance whose two legs' x extents come within the clearance gets the
+exact capsule test. Keep-out zones are not translation invariant: the environment calls the
+analytic checker directly near them. Tables are cached under ``runs/cache/`` keyed by the robot
+description, the checker margins, the cell size and :data:`TABLE_VERSION`.
 """
 
 from __future__ import annotations
