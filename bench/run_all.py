@@ -1,9 +1,10 @@
 """Run every ``bench/bench_*.py`` and keep their JSON results for comparison over time.
 
 Each benchmark writes ``runs/bench/<name>.json`` itself (medians over repeats, ratios measured
-in the same run). This driver runs them one after another in fresh processes with one torch/BLAS
-thread, then copies the results into ``runs/bench/history/<UTC time>_<commit>/`` and prints a
-one-line status per benchmark, so a later run can be diffed against an earlier one.
+in the same run). This driver runs them one after another in fresh processes with one
+torch/BLAS thread, then copies the results it wrote into
+``runs/bench/history/<UTC time>_<commit>/`` and prints a one-line status per benchmark, so a
+later run can be diffed against an earlier one.
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ def main(argv: list[str]) -> int:
     out_dir = runs_dir() / "bench"
     out_dir.mkdir(parents=True, exist_ok=True)
     failed = []
+    started = time.time()
     for script in scripts:
         print(f"== {script.name}", flush=True)
         start = time.perf_counter()
@@ -50,8 +52,10 @@ def main(argv: list[str]) -> int:
     stamp = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%SZ")
     history = out_dir / "history" / f"{stamp}_{git_commit(here.parent)}"
     history.mkdir(parents=True, exist_ok=True)
+    # Only what this run wrote: a partial run must not file older results under its commit.
     for result in out_dir.glob("*.json"):
-        shutil.copy2(result, history / result.name)
+        if result.stat().st_mtime >= started:
+            shutil.copy2(result, history / result.name)
     print(f"results: {out_dir}/*.json (copied to {history})")
     if failed:
         print(f"failed: {', '.join(failed)}", file=sys.stderr)
