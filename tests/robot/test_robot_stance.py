@@ -97,3 +97,14 @@ def test_batch_equals_single_and_legs_ok(robot) -> None:
     no_pairs = ~np.any(rep.codes == Failure.LEG_COLLISION, axis=1)
     expect = np.all(rep.codes[:, [LF, RF, RB]] == Failure.OK, axis=1)
     np.testing.assert_array_equal(support[no_pairs], expect[no_pairs])
+
+
+def test_hip_on_body_link_is_exempt(robot) -> None:
+    # Reference hips sit at |y| = 65 mm, 10 mm outside the 55 mm half-width: more than the 8 mm
+    # link radius, so no hip counts as mounted. Widening the body to 60 mm leaves a 5 mm gap:
+    # every link 1 then touches the body at its hip, which must not count as a collision.
+    assert robot.hip_on_body.tolist() == [False] * 4
+    mounted = variant(**{"base.half_size": [110.0, 60.0]})
+    assert mounted.hip_on_body.tolist() == [True] * 4
+    rep = StanceChecker(mounted).check(np.zeros(2), 0.0, mounted.nominal_feet)
+    assert rep.codes[0].tolist() == [Failure.OK] * 4

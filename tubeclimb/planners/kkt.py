@@ -30,6 +30,8 @@ from typing import Any
 
 import numpy as np
 
+from tubeclimb.geometry import to_base, to_world
+
 #: Names of the four rectangle constraints, in the order of every multiplier / active array.
 CONSTRAINT_NAMES: tuple[str, str, str, str] = ("x_lo", "x_hi", "y_lo", "y_hi")
 
@@ -85,16 +87,12 @@ class KKTSolution:
 
 def rotate_to_heading(xy: np.ndarray, yaw: float) -> np.ndarray:
     """Plate-frame points (..., 2) -> base-heading frame (x along the yaw), same origin, mm."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    xy = np.asarray(xy, dtype=np.float64)
-    return np.stack([c * xy[..., 0] + s * xy[..., 1], -s * xy[..., 0] + c * xy[..., 1]], axis=-1)
+    return to_base(xy, 0.0, yaw)
 
 
 def rotate_from_heading(uv: np.ndarray, yaw: float) -> np.ndarray:
     """Inverse of :func:`rotate_to_heading`."""
-    c, s = np.cos(yaw), np.sin(yaw)
-    uv = np.asarray(uv, dtype=np.float64)
-    return np.stack([c * uv[..., 0] - s * uv[..., 1], s * uv[..., 0] + c * uv[..., 1]], axis=-1)
+    return to_world(uv, 0.0, yaw)
 
 
 def support_rectangles(

@@ -27,6 +27,7 @@ import numpy as np
 
 from tubeclimb.config.base import PROJECT_ROOT, load_model, validate
 from tubeclimb.config.robot import RobotConfig
+from tubeclimb.geometry import point_rect_distance
 from tubeclimb.robot.legs import LEGS
 
 #: The reference robot description.
@@ -96,6 +97,16 @@ class Robot:
     def max_reach(self) -> np.ndarray:
         """(4,) hip-to-toe distance of a straight leg, mm (a bound for culling)."""
         return self.link1 + self.link2
+
+    @property
+    def hip_on_body(self) -> np.ndarray:
+        """(4,) bool: the hip lies within ``link_radius`` of the base rectangle, mm.
+
+        Link 1 of such a leg touches the body at its hip by construction, so both stance
+        checkers skip that one link-body pair instead of reporting a collision.
+        """
+        half = self.base_half_size
+        return point_rect_distance(self.hips, -half, half) < self.link_radius
 
     @property
     def toe_target_z(self) -> float:

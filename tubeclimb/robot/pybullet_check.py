@@ -6,9 +6,9 @@ keep-out zones as static vertical cylinders and boxes. A stance is checked the w
 simulator-based planner would: numerical IK (``calculateInverseKinematics``, restarted from a
 few seeds), a forward check of the solution (``resetJointState`` + ``getLinkState``), the
 joint limits, then ``getClosestPoints`` for leg-leg, leg-body and leg-keep-out pairs. It shares
-no code with :mod:`tubeclimb.robot.stance` beyond the robot description, which is what makes
-the agreement test between the two meaningful. PyBullet works in metres; this module's
-interface is in mm and rad like the rest of the package.
+no code with :mod:`tubeclimb.robot.stance` beyond the robot description and the reading of the
+keep-out tables, which is what makes the agreement test between the two meaningful. PyBullet
+works in metres; this module's interface is in mm and rad like the rest of the package.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike
 
 from tubeclimb.robot.legs import LEGS
 from tubeclimb.robot.model import Robot
-from tubeclimb.robot.stance import Failure
+from tubeclimb.robot.stance import Failure, keepout_arrays
 from tubeclimb.robot.urdf import MM, robot_urdf
 
 
@@ -152,13 +152,9 @@ class PyBulletStanceChecker:
         self.joint_limits = np.array(
             [p.getJointInfo(self.body, j, physicsClientId=cid)[8:10] for j in range(self.n_joints)]
         )
-        half = rb.base_half_size
-        gap = np.hypot(*np.maximum(np.abs(rb.hips) - half, 0.0).T)
-        self.hip_on_body = gap < rb.link_radius  # same rule as the analytic checker
+        self.hip_on_body = rb.hip_on_body  # same rule as the analytic checker
         self.keepout_bodies: list[int] = []
-        circles = np.zeros((0, 3)) if keepouts is None else np.asarray(keepouts.circles, float)
-        rects = np.zeros((0, 4)) if keepouts is None else np.asarray(keepouts.rects, float)
-        circles, rects = circles.reshape(-1, 3), rects.reshape(-1, 4)
+        circles, rects = keepout_arrays(keepouts)
         if len(circles) + len(rects) == 0:
             return
         # One static compound body: vertical cylinders and boxes from the plate up to twice the

@@ -77,7 +77,7 @@ class StanceReport:
         return leg, code.astype(np.int8)
 
 
-def _keepout_arrays(keepouts: Any) -> tuple[np.ndarray, np.ndarray]:
+def keepout_arrays(keepouts: Any) -> tuple[np.ndarray, np.ndarray]:
     """(C,3) circles and (R,4) rects from a duck-typed keep-out object (or None)."""
     if keepouts is None:
         return np.zeros((0, 3)), np.zeros((0, 4))
@@ -135,15 +135,13 @@ class StanceChecker:
         self.robot = robot
         self.margin_mm = float(margin_mm)
         self.margin_rad = float(margin_rad)
-        self.circles, self.rects = _keepout_arrays(keepouts)
-        r = robot.link_radius
-        half = robot.base_half_size
+        self.circles, self.rects = keepout_arrays(keepouts)
         # A hip mounted on the body: its first link touches the body there by construction,
         # so that one pair is not a collision (the same rule as in the PyBullet check).
-        self.hip_on_body = point_rect_distance(robot.hips, -half, half) < r
+        self.hip_on_body = robot.hip_on_body
         # Radius around the base centre that contains every link, for keep-out culling.
         self._leg_extent = float(
-            np.max(np.linalg.norm(robot.hips, axis=1) + robot.link1 + robot.link2) + r
+            np.max(np.linalg.norm(robot.hips, axis=1) + robot.max_reach) + robot.link_radius
         )
 
     # ----------------------------------------------------------------- public API

@@ -144,7 +144,7 @@ def sample_reach(
     pb = PyBulletStanceChecker(robot) if own else checker
     try:
         pb.set_base([0.0, 0.0], 0.0)
-        reach = robot.link1 + robot.link2
+        reach = robot.max_reach
         lo = np.floor((robot.hips - reach[:, None]).min(axis=0) / spacing) * spacing - spacing
         hi = np.ceil((robot.hips + reach[:, None]).max(axis=0) / spacing) * spacing + spacing
         w, h = (np.round((hi - lo) / spacing).astype(int) + 1).tolist()
@@ -164,10 +164,14 @@ def sample_reach(
     return ReachRegion(origin=lo, spacing=float(spacing), mask=mask)
 
 
+def _basis(lattice: Any) -> np.ndarray:
+    """(2, 2) matrix with columns a1, a2 (mm): ``xy = ij @ basis.T``."""
+    return np.column_stack([np.asarray(lattice.a1, float), np.asarray(lattice.a2, float)])
+
+
 def _lattice_vectors(lattice: Any, radius: float) -> np.ndarray:
     """All lattice vectors ij (K,2) with |i a1 + j a2| <= radius, excluding 0."""
-    a1, a2 = np.asarray(lattice.a1, float), np.asarray(lattice.a2, float)
-    basis = np.column_stack([a1, a2])
+    basis = _basis(lattice)
     # |i|, |j| are bounded by radius times the row norms of the inverse basis.
     bound = np.ceil(radius * np.linalg.norm(np.linalg.inv(basis), axis=1)).astype(int) + 1
     ii, jj = np.meshgrid(np.arange(-bound[0], bound[0] + 1), np.arange(-bound[1], bound[1] + 1))
@@ -201,7 +205,7 @@ def compute_workspace(
             for k in range(4) if reach.mask[k].any()
         )
         cand = _lattice_vectors(lattice, diam)
-        basis = np.column_stack([np.asarray(lattice.a1, float), np.asarray(lattice.a2, float)])
+        basis = _basis(lattice)
         cand_xy = cand @ basis.T
         valid = np.zeros((4, len(cand)), dtype=bool)
         witness = np.full((4, len(cand), 2), np.nan)
@@ -367,7 +371,7 @@ def plot_workspace(
         runs_dir() / "workspace" / f"{robot.name}-{ws.lattice_kind}-{ws.pitch:g}.png"
     )
     out.parent.mkdir(parents=True, exist_ok=True)
-    basis = np.column_stack([np.asarray(lattice.a1, float), np.asarray(lattice.a2, float)])
+    basis = _basis(lattice)
     g = ws.reach.spacing
     fig, axes = plt.subplots(2, 2, figsize=(10, 10), sharex=True, sharey=True)
     panel = {0: (0, 1), 1: (1, 1), 2: (1, 0), 3: (0, 0)}  # lf top-right, lb top-left, ...
