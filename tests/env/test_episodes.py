@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from tubeclimb.env import EpisodeSpec, TubeClimbEnv
 from tubeclimb.geometry import triangle_margin
@@ -70,8 +71,12 @@ def test_explicit_episode_option() -> None:
     env = TubeClimbEnv("tiny")
     case = env.evaluation_episodes()[0]
     spec = EpisodeSpec(case.start_base, case.feet_ij, case.goal + [0.0, 5.0], None)
-    env.reset(options={"episode": spec})
+    _, info = env.reset(options={"episode": spec})
     assert np.allclose(env.state["goal"], case.goal + [0.0, 5.0])
+    # the episode is played as given: its start stance, not a drawn one
+    assert np.array_equal(env.state["base"], case.start_base)
+    assert np.array_equal(env.state["feet_ij"], case.feet_ij)
+    assert info["episode"]["goal"] == pytest.approx((case.goal + [0.0, 5.0]).tolist())
 
 
 def test_memo_gives_identical_tables() -> None:

@@ -42,12 +42,15 @@ def test_projection_matches_cvxpy_on_random_regions() -> None:
 
 def test_region_points_have_the_stability_margin() -> None:
     rng = np.random.default_rng(6)
+    n_ok = 0
     for _ in range(40):
         feet, yaw, centre, goal = _random_case(rng)
         normals, offsets = support_halfplanes(feet, yaw, 0.0, 7.0)
         x, ok = project_onto_region(goal, normals, offsets)
         if ok[0]:
+            n_ok += 1
             assert triangle_margin(x[0], feet[0]) >= 7.0 - 1e-6
+    assert n_ok >= 20  # the margin was checked on real points, not only on empty regions
 
 
 def test_destination_inside_is_its_own_projection() -> None:

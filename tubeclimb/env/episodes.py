@@ -97,15 +97,29 @@ class EpisodeSampler:
         #: (:meth:`place_numpy`, or a compiled twin of it).
         self.place = place if place is not None else self.place_numpy
 
-    def stance_at(self, base_xy: FloatArray, plate: Any) -> tuple[FloatArray, IntArray] | None:
-        """The start stance around ``base_xy`` (mm) on ``plate``: (base, feet ij), or None."""
-        lattice = plate.lattice
-        feet_ij = lattice.nearest_ij(self._nominal_world + base_xy)
+    def nominal_holes(self, base_xy: FloatArray, plate: Any) -> IntArray | None:
+        """The holes nearest the nominal feet around ``base_xy`` (mm): (4, 2) ij when they are
+        four distinct free holes, else None (the test of start stances and goals alike)."""
+        feet_ij = plate.lattice.nearest_ij(self._nominal_world + base_xy)
         if len({(int(i), int(j)) for i, j in feet_ij}) < 4:
             return None
         if not bool(np.all(plate.is_free(feet_ij))):
             return None
-        feet_xy = lattice.to_xy(feet_ij)
+        return feet_ij
+
+    def stands(self, base_xy: FloatArray, feet_xy: FloatArray) -> bool:
+        """The stance checker accepts base (2,) and feet (4, 2) (mm), and the first swing's
+        support triangle (rf, rb, lb) holds the base with margin >= threshold."""
+        if not bool(self.feasible(base_xy[None], feet_xy[None])[0]):
+            return False
+        return float(triangle_margin(base_xy, feet_xy[1:4])) >= self.threshold
+
+    def stance_at(self, base_xy: FloatArray, plate: Any) -> tuple[FloatArray, IntArray] | None:
+        """The start stance around ``base_xy`` (mm) on ``plate``: (base, feet ij), or None."""
+        feet_ij = self.nominal_holes(base_xy, plate)
+        if feet_ij is None:
+            return None
+        feet_xy = plate.lattice.to_xy(feet_ij)
         centred = feet_xy.mean(axis=0) - self._nominal_mean
         base = self.place(feet_xy, centred, plate)
         return None if base is None else (base, feet_ij)
@@ -124,18 +138,11 @@ class EpisodeSampler:
             return None
         basis = np.column_stack([plate.lattice.a1, plate.lattice.a2])
         base = snap_inside(base, normals, offsets, basis, self.subdivisions)[0]
-        if not bool(self.feasible(base[None], feet_xy[None])[0]):
-            return None
-        if float(triangle_margin(base, feet_xy[1:4])) < self.threshold:
-            return None
-        return base
+        return base if self.stands(base, feet_xy) else None
 
     def goal_ok(self, goal: FloatArray, plate: Any) -> bool:
         """A goal is usable when the nominal stance around it has four distinct free holes."""
-        feet_ij = plate.lattice.nearest_ij(self._nominal_world + goal)
-        if len({(int(i), int(j)) for i, j in feet_ij}) < 4:
-            return False
-        return bool(np.all(plate.is_free(feet_ij)))
+        return self.nominal_holes(goal, plate) is not None
 
     def _draw_start(self, rng: np.random.Generator, plate: Any) -> FloatArray:
         x0, y0, x1, y1 = plate.bounds
@@ -199,13 +206,8 @@ class EpisodeSampler:
     def stance_with(
         self, base_xy: FloatArray, feet_ij: IntArray, plate: Any
     ) -> tuple[FloatArray, IntArray] | None:
-        """The given stance (base mm, feet holes) when it stands with the first swing's margin."""
-        feet_xy = plate.lattice.to_xy(feet_ij)
-        if not bool(self.feasible(base_xy[None], feet_xy[None])[0]):
-            return None
-        if float(triangle_margin(base_xy, feet_xy[1:4])) < self.threshold:
-            return None
-        return base_xy, feet_ij
+        """The given stance (base mm, feet holes) when it :meth:`stands`."""
+        return (base_xy, feet_ij) if self.stands(base_xy, plate.lattice.to_xy(feet_ij)) else None
 
 
 def start_holes(feet: dict[str, tuple[int, int]], plate: Any, source: str) -> IntArray:

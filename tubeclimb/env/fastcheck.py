@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tubeclimb.config.base import runs_dir
-from tubeclimb.geometry import to_base
+from tubeclimb.geometry import segment_segment_distance, to_base
 from tubeclimb.robot.kinematics import fk_arrays, ik_arrays
 
 FloatArray = NDArray[np.float64]
@@ -188,9 +188,9 @@ class TableFeasibility:
         """Exact leg-leg test (R,) for stances whose legs are all within limits.
 
         The stance checker's capsule rule: two legs collide when some pair of their link centre
-        lines comes closer than ``2 * link_radius + margin``. In the plane the distance of two
-        segments is 0 if they cross, else the least of the four endpoint-to-segment distances;
-        all link pairs of all leg pairs are evaluated in one stacked array computation.
+        lines comes closer than ``2 * link_radius + margin``
+        (:func:`tubeclimb.geometry.segment_segment_distance`); all link pairs of all leg pairs
+        are evaluated in one stacked array call.
         """
         rb = self.robot
         sol = ik_arrays(rb.hips, rb.link1, rb.link2, rb.knee_sign, rb.hip_limits,
@@ -198,25 +198,9 @@ class TableFeasibility:
         knee, _ = fk_arrays(rb.hips, rb.link1, rb.link2, np.nan_to_num(sol.q))
         pts = np.stack([np.broadcast_to(rb.hips, knee.shape), knee, foot_b], axis=2)  # R,4,3,2
         ia, sa, ib, sb = self._link_pairs
-        p0, p1 = pts[:, ia, sa], pts[:, ia, sa + 1]  # (R, K, 2)
-        q0, q1 = pts[:, ib, sb], pts[:, ib, sb + 1]
-        pt = np.stack([p0, p1, q0, q1], axis=2)  # (R, K, 4, 2): each end against the other
-        s0 = np.stack([q0, q0, p0, p0], axis=2)
-        s1 = np.stack([q1, q1, p1, p1], axis=2)
-        seg = s1 - s0
-        t = np.sum((pt - s0) * seg, axis=-1) / np.maximum(np.sum(seg * seg, axis=-1), 1e-12)
-        np.clip(t, 0.0, 1.0, out=t)
-        gap = pt - s0 - t[..., None] * seg
-        dist = np.sqrt(np.min(np.sum(gap * gap, axis=-1), axis=-1))  # (R, K)
-        dp, dq = p1 - p0, q1 - q0
-
-        def cross(u: FloatArray, v: FloatArray) -> FloatArray:
-            return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-
-        crossing = (cross(dp, q0 - p0) * cross(dp, q1 - p0) < 0.0) & (
-            cross(dq, p0 - q0) * cross(dq, p1 - q0) < 0.0
-        )
-        dist = np.where(crossing, 0.0, dist)
+        dist = segment_segment_distance(
+            pts[:, ia, sa], pts[:, ia, sa + 1], pts[:, ib, sb], pts[:, ib, sb + 1]
+        )  # (R, K)
         return np.any(dist < self.clearance, axis=1)
 
     # The interface of StanceFeasibility ------------------------------------------------

@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 from tubeclimb.config.base import PROJECT_ROOT
 from tubeclimb.config.task import TaskConfig, load_task
 from tubeclimb.env.episodes import EpisodeSpec
-from tubeclimb.env.masks import LandingTable
+from tubeclimb.env.masks import LandingTable, Reason
 from tubeclimb.env.metrics import EpisodeMetrics
 from tubeclimb.env.observation import build_observation, observation_space
 from tubeclimb.env.reward import (
@@ -160,7 +160,6 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         self._support_legs = [[leg for leg in range(4) if leg != k] for k in range(4)]
         self._table: LandingTable | None = None
         self._last_start: tuple[EpisodeSpec, Any, LandingTable] | None = None
-        self._spec: EpisodeSpec | None = None
         self._plate: Any = self.world.plate
 
     # ------------------------------------------------------------------ public helpers
@@ -207,7 +206,7 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
             plate = self.world.plate_for(spec.plugging_seed)
         else:
             spec, plate = self.world.sampler.sample(self.np_random, self._start_ok)
-        self._spec, self._plate = spec, plate
+        self._plate = plate
         self._base = np.array(spec.start_base, dtype=np.float64)
         self._feet = np.array(spec.feet_ij, dtype=np.int64)
         self._feet_xy = self.lattice.to_xy(self._feet)
@@ -328,7 +327,7 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
 
         return Scene(
             plate=self._plate, robot=self.world.robot, base=self._base.copy(), yaw=self.yaw,
-            feet_xy=self.lattice.to_xy(self._feet), swing=self._swing, goal=self._goal.copy(),
+            feet_xy=self._feet_xy.copy(), swing=self._swing, goal=self._goal.copy(),
             start=self._start.copy(), trace=np.asarray(self._trace),
             title=f"{self.task.name}: step {self._steps}",
         )
@@ -368,8 +367,6 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         return self._obs(), float(penalty), True, False, info
 
     def _table_reason(self, a: int) -> str:
-        from tubeclimb.env.masks import Reason
-
         assert self._table is not None
         return Reason(int(self._table.reasons[a])).name.lower()
 

@@ -49,7 +49,7 @@ _TOL = 1e-9
 
 @numba.njit(cache=True, inline="always")
 def _seg_dist(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
-    """Squared distance of point p to segment a-b (``TableFeasibility._collide``'s formula)."""
+    """Squared distance of point p to segment a-b (``geometry.point_segment_distance``, squared)."""
     sx, sy = bx - ax, by - ay
     t = ((px - ax) * sx + (py - ay) * sy) / max(sx * sx + sy * sy, 1e-12)
     t = min(max(t, 0.0), 1.0)

@@ -26,6 +26,8 @@ from itertools import combinations
 import numpy as np
 from numpy.typing import NDArray
 
+from tubeclimb.planners.kkt import support_rectangles
+
 FloatArray = NDArray[np.float64]
 
 #: Slack (mm) when testing a candidate against the half-planes: absorbs rounding only.
@@ -44,17 +46,16 @@ def support_halfplanes(
     """Half-planes ``normals . x <= offsets`` of the stable region, (C, 7, 2) and (C, 7).
 
     ``support_feet`` (C, 3, 2) in the plate frame, mm. Rows 0-3: the bounding rectangle of the
-    feet (heading frame) shrunk by ``rect_margin``, intersected with the square of half-size
+    feet (heading frame) shrunk by ``rect_margin`` (the planner's
+    :func:`~tubeclimb.planners.kkt.support_rectangles`), intersected with the square of half-size
     ``max_offset`` around ``centre`` (C, 2) when given (two heading-aligned boxes intersect in a
     box); rows 4-6: the triangle's edges moved inward by ``threshold``. A degenerate (collinear)
     triangle gets an impossible constraint, so its region is empty.
     """
     feet = np.asarray(support_feet, dtype=np.float64)
     c, s = np.cos(yaw), np.sin(yaw)
-    px = feet[..., 0] * c + feet[..., 1] * s  # (C, 3) heading-frame coordinates
-    py = feet[..., 1] * c - feet[..., 0] * s
-    x_lo, x_hi = px.min(axis=1) + rect_margin, px.max(axis=1) - rect_margin
-    y_lo, y_hi = py.min(axis=1) + rect_margin, py.max(axis=1) - rect_margin
+    lo, hi, _ = support_rectangles(feet, yaw, rect_margin)  # (C, 2) heading frame
+    x_lo, x_hi, y_lo, y_hi = lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1]
     if centre is not None and np.isfinite(max_offset):
         cx = centre[:, 0] * c + centre[:, 1] * s
         cy = centre[:, 1] * c - centre[:, 0] * s

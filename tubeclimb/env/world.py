@@ -42,11 +42,6 @@ class World:
     _eval: list[EpisodeSpec] | None = None
     _pybullet: Any = None
 
-    @property
-    def yaw(self) -> float:
-        """Base yaw of the task, rad."""
-        return float(self.task.base_yaw_rad)
-
     def plate_for(self, seed: int | None) -> Any:
         """The plate of an episode: the task's plate, plus random plugging drawn from ``seed``."""
         if seed is None or self.task.plugging is None:
