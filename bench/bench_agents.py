@@ -94,14 +94,18 @@ def record_task(n: int) -> tuple[dict[str, np.ndarray], tuple[gym.Space, gym.Spa
 
 def settings(cfg: DQNFamilyConfig) -> dict[str, Any]:
     """The SB3 arguments both algorithms share; a constant epsilon of epsilon_min for both."""
+    kwargs = cfg.sb3_kwargs()  # the paper's names already mapped to SB3's
+    common = (
+        "learning_rate",
+        "batch_size",
+        "gamma",
+        "train_freq",
+        "gradient_steps",
+        "target_update_interval",
+        "tau",
+    )
     return {
-        "learning_rate": cfg.learning_rate,
-        "batch_size": cfg.batch_size,
-        "gamma": cfg.discount,
-        "train_freq": cfg.train_freq,
-        "gradient_steps": cfg.gradient_steps,
-        "target_update_interval": cfg.target_update_freq,
-        "tau": cfg.tau,
+        **{key: kwargs[key] for key in common},
         "buffer_size": 5000,
         "learning_starts": min(cfg.batch_size, WARMUP),
         "exploration_initial_eps": cfg.epsilon_min,

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
-import pytest
+import inspect
 
-from tubeclimb.agents import VARIANTS
+import pytest
+from sb3_contrib import MaskablePPO
+
+from tubeclimb.agents import MD3QN, VARIANTS
 from tubeclimb.config.agent import (
     DQNFamilyConfig,
     MaskablePPOConfig,
@@ -21,6 +24,17 @@ def test_every_variant_has_a_config_with_its_flags() -> None:
         assert isinstance(cfg, DQNFamilyConfig)
         assert {k: getattr(cfg, k) for k in flags} == flags, name
     assert isinstance(load_agent_config("maskable_ppo"), MaskablePPOConfig)
+
+
+def test_sb3_kwargs_are_constructor_arguments_and_masking_follows_the_flag() -> None:
+    for name, algo in [*((n, MD3QN) for n in VARIANTS), ("maskable_ppo", MaskablePPO)]:
+        cfg = load_agent_config(name)
+        accepted = set(inspect.signature(algo.__init__).parameters)
+        assert set(cfg.sb3_kwargs()) <= accepted, name
+        # run settings are not algorithm arguments (they configure envs, callbacks, networks)
+        assert not {"total_timesteps", "net_arch", "n_envs", "eval_freq"} & set(cfg.sb3_kwargs())
+        expected = VARIANTS[name]["use_masking"] if name in VARIANTS else True
+        assert cfg.uses_masking is expected, name
 
 
 def test_dqn_family_shares_hyperparameters_except_flags() -> None:
@@ -85,3 +99,20 @@ def test_unknown_key_error_lists_allowed_keys() -> None:
 def test_unknown_agent_lists_known_ones() -> None:
     with pytest.raises(ConfigError, match="known agents: .*md3qn"):
         load_agent_config("md4qn")
+
+
+@pytest.mark.parametrize("timesteps", [0, -5])
+def test_non_positive_timesteps_is_a_one_line_error_before_any_run_folder(
+    tmp_path, capsys, monkeypatch, timesteps: int
+) -> None:
+    from tubeclimb.cli import main
+
+    monkeypatch.setenv("TUBECLIMB_RUNS", str(tmp_path))
+    status = main(["train", "--agent", "md3qn", "--env", "tiny", "--timesteps", str(timesteps)])
+    err = capsys.readouterr().err.strip()
+    assert status == 2
+    assert err == (
+        f"tubeclimb: error: --timesteps: total_timesteps: Input should be greater than 0 "
+        f"(got {timesteps})"
+    )
+    assert not any(tmp_path.iterdir())

@@ -3,7 +3,8 @@
 Paper §4.4 and Algorithm 2. One class covers the family; the flags select the variant
 (see :mod:`tubeclimb.agents.variants`): ``MD3QN(dueling=False, double_q=False,
 use_masking=False, per_leg=False)`` is SB3's ``DQN`` step for step, bit for bit, given the
-same optimizer settings (MD3QN's policy defaults to the fused Adam kernel).
+same optimizer settings (MD3QN's policy defaults to the fused Adam kernel) and one environment
+(with several, the epsilon coins differ, see below).
 
 What changes against ``DQN`` and where:
 

@@ -40,7 +40,7 @@ again, so a typo or a bad value is a one-line :class:`ConfigError`.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 import yaml
 from pydantic import Field
@@ -85,6 +85,22 @@ class CommonAgentConfig(StrictModel):
     )
     device: str = Field("cpu", description="torch device; cpu is fastest for these small nets.")
 
+    #: Config key -> algorithm argument, where the two names differ (set by each schema).
+    _sb3_names: ClassVar[dict[str, str]] = {}
+
+    @property
+    def uses_masking(self) -> bool:
+        """Whether the agent acts on valid actions only (so evaluation passes it the masks)."""
+        return True
+
+    def sb3_kwargs(self) -> dict[str, Any]:
+        """The schema's own fields (not the shared run settings, except ``device``) under
+        their algorithm argument names: a new schema field reaches the algorithm, renamed
+        through ``_sb3_names`` if needed, or fails loudly as an unknown argument."""
+        shared = set(CommonAgentConfig.model_fields) - {"device"}
+        own = self.model_dump(exclude=shared | {"algo"})
+        return {self._sb3_names.get(key, key): value for key, value in own.items()}
+
 
 class DQNFamilyConfig(CommonAgentConfig):
     """DQN, Double DQN, Dueling DQN, D3QN and MD3QN: :class:`tubeclimb.agents.MD3QN` flags."""
@@ -128,33 +144,28 @@ class DQNFamilyConfig(CommonAgentConfig):
     gradient_steps: int = Field(1, gt=0, description="Gradient steps per update.")
     max_grad_norm: float = Field(10.0, gt=0.0, description="Gradient-norm clip.")
 
+    @property
+    def uses_masking(self) -> bool:
+        """The ``use_masking`` flag (only MD3QN and masked variants act on valid actions)."""
+        return self.use_masking
+
+    #: Paper name -> MD3QN argument (the module table); the other fields keep their names.
+    _sb3_names: ClassVar[dict[str, str]] = {
+        "discount": "gamma",
+        "epsilon_start": "exploration_initial_eps",
+        "epsilon_decay": "exploration_decay",
+        "epsilon_decay_unit": "exploration_decay_unit",
+        "epsilon_min": "exploration_final_eps",
+        "target_update_freq": "target_update_interval",
+        "replay_size": "buffer_size",
+    }
+
     def sb3_kwargs(self) -> dict[str, Any]:
         """Constructor arguments of :class:`tubeclimb.agents.MD3QN` (see the module table)."""
-        return {
-            "learning_rate": self.learning_rate,
-            "batch_size": self.batch_size,
-            "gamma": self.discount,
-            "exploration_initial_eps": self.epsilon_start,
-            "exploration_decay": self.epsilon_decay,
-            "exploration_decay_unit": self.epsilon_decay_unit,
-            "exploration_final_eps": self.epsilon_min,
-            "exploration_fraction": self.exploration_fraction,
-            "target_update_interval": self.target_update_freq,
-            "tau": self.tau,
-            "buffer_size": self.replay_size,
-            "learning_starts": self.batch_size
-            if self.learning_starts is None
-            else self.learning_starts,
-            "train_freq": self.train_freq,
-            "gradient_steps": self.gradient_steps,
-            "max_grad_norm": self.max_grad_norm,
-            "dueling": self.dueling,
-            "double_q": self.double_q,
-            "use_masking": self.use_masking,
-            "per_leg": self.per_leg,
-            "share_trunk": self.share_trunk,
-            "device": self.device,
-        }
+        kwargs = super().sb3_kwargs()
+        if self.learning_starts is None:
+            kwargs["learning_starts"] = self.batch_size
+        return kwargs
 
 
 class MaskablePPOConfig(CommonAgentConfig):
@@ -172,21 +183,8 @@ class MaskablePPOConfig(CommonAgentConfig):
     vf_coef: float = Field(0.5, ge=0.0, description="Value-loss coefficient.")
     max_grad_norm: float = Field(0.5, gt=0.0, description="Gradient-norm clip.")
 
-    def sb3_kwargs(self) -> dict[str, Any]:
-        """Constructor arguments of ``sb3_contrib.MaskablePPO``."""
-        return {
-            "learning_rate": self.learning_rate,
-            "n_steps": self.n_steps,
-            "batch_size": self.batch_size,
-            "n_epochs": self.n_epochs,
-            "gamma": self.discount,
-            "gae_lambda": self.gae_lambda,
-            "clip_range": self.clip_range,
-            "ent_coef": self.ent_coef,
-            "vf_coef": self.vf_coef,
-            "max_grad_norm": self.max_grad_norm,
-            "device": self.device,
-        }
+    #: The rest are ``sb3_contrib.MaskablePPO`` arguments under their own names.
+    _sb3_names: ClassVar[dict[str, str]] = {"discount": "gamma"}
 
 
 AgentConfig = DQNFamilyConfig | MaskablePPOConfig

@@ -26,6 +26,8 @@ from tubeclimb.config.task import load_task
 MONITOR_KEYWORDS = ("is_success", "termination_reason")
 #: First reset seed of the seeded evaluation cases of environments without fixed cases.
 EVAL_SEED_BASE = 10_000
+#: Evaluation episodes of an environment without fixed cases (seeded resets).
+DEFAULT_EVAL_EPISODES = 10
 
 
 @dataclass(frozen=True)
@@ -121,15 +123,6 @@ class FixedEpisodes(gym.Wrapper):
             options = {**(options or {}), "eval_index": index % self.n_cases}
             return self.env.reset(seed=seed, options=options)
         return self.env.reset(seed=EVAL_SEED_BASE + index, options=options)
-
-
-def count_cases(target: EnvTarget) -> int:
-    """Number of fixed evaluation episodes of ``target`` (0 when it has none)."""
-    env = FixedEpisodes(target.make())
-    try:
-        return env.n_cases
-    finally:
-        env.close()
 
 
 def make_train_env(

@@ -17,10 +17,9 @@ from typing import Any
 import torch as th
 from sb3_contrib.common.maskable.evaluation import evaluate_policy
 
-from tubeclimb.config.agent import DQNFamilyConfig
 from tubeclimb.config.base import ConfigError
 from tubeclimb.experiments.callbacks import EPISODE_METRICS_KEY
-from tubeclimb.experiments.envs import make_eval_env, resolve_env
+from tubeclimb.experiments.envs import DEFAULT_EVAL_EPISODES, make_eval_env, resolve_env
 from tubeclimb.experiments.factory import load_model
 from tubeclimb.experiments.metrics import METRICS, summarize
 from tubeclimb.experiments.run_dir import RunDir
@@ -58,7 +57,7 @@ def evaluate_run(
     model_file = _model_file(run, which)
     eval_env = make_eval_env(target)
     n_cases = eval_env.get_attr("n_cases")[0]
-    count = episodes if episodes is not None else (n_cases or 10)
+    count = episodes if episodes is not None else (n_cases or DEFAULT_EVAL_EPISODES)
     if count <= 0:
         raise ConfigError(f"--episodes {count}: must be positive")
     if n_cases and count > n_cases:
@@ -77,7 +76,7 @@ def evaluate_run(
             row["return"] = float(info["episode"]["r"]) if "episode" in info else None
             rows.append(row)
 
-    masked = not isinstance(cfg, DQNFamilyConfig) or cfg.use_masking
+    masked = cfg.uses_masking
     evaluate_policy(
         model, eval_env, n_eval_episodes=count, callback=record, use_masking=masked, warn=False
     )

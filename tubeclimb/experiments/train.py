@@ -12,15 +12,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import torch as th
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, StopTrainingOnMaxEpisodes
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
-from tubeclimb.config.agent import AgentConfig, DQNFamilyConfig, agent_path, load_agent_config
-from tubeclimb.config.base import ConfigError, runs_dir
+from tubeclimb.config.agent import AgentConfig, agent_path, load_agent_config
+from tubeclimb.config.base import ConfigError, runs_dir, validate
 from tubeclimb.experiments.callbacks import (
     CheckpointCallback,
     EpisodeMetricsCallback,
@@ -28,17 +28,14 @@ from tubeclimb.experiments.callbacks import (
     save_checkpoint,
 )
 from tubeclimb.experiments.envs import (
+    DEFAULT_EVAL_EPISODES,
     EnvTarget,
-    count_cases,
     make_eval_env,
     make_train_env,
     resolve_env,
 )
 from tubeclimb.experiments.factory import build_model, load_model
 from tubeclimb.experiments.run_dir import RunDir
-
-#: Evaluation episodes of an environment without fixed cases (seeded resets).
-DEFAULT_EVAL_EPISODES = 10
 
 
 class TrainingInterrupted(Exception):
@@ -60,6 +57,15 @@ class TrainResult:
     model: BaseAlgorithm
 
 
+AgentConfigT = TypeVar("AgentConfigT", bound=AgentConfig)
+
+
+def with_budget(cfg: AgentConfigT, timesteps: int) -> AgentConfigT:
+    """``cfg`` with a new training budget, validated like the YAML value (one-line error)."""
+    data = {**cfg.model_dump(), "total_timesteps": int(timesteps)}
+    return validate(type(cfg), data, "--timesteps")
+
+
 def train(
     agent: str,
     env: str,
@@ -78,12 +84,12 @@ def train(
         run = RunDir.open(Path(resume))
         agent_name, cfg, target, seed = run.settings()
         if timesteps is not None:
-            cfg = cfg.model_copy(update={"total_timesteps": int(timesteps)})
+            cfg = with_budget(cfg, timesteps)
             run.update_total_timesteps(timesteps)
     else:
         cfg = load_agent_config(agent, overrides)
         if timesteps is not None:
-            cfg = cfg.model_copy(update={"total_timesteps": int(timesteps)})
+            cfg = with_budget(cfg, timesteps)
         agent_name = agent_path(agent).stem
         target = resolve_env(env)
         root = runs_root if runs_root is not None else runs_dir()
@@ -121,13 +127,13 @@ def _run(
     train_env = make_train_env(
         target, cfg.n_envs, seed, run.path, cfg.max_steps_per_episode, append=resuming
     )
-    n_cases = count_cases(target) or DEFAULT_EVAL_EPISODES
+    eval_env = make_eval_env(target)
     eval_callback = FixedCasesEvalCallback(
-        make_eval_env(target),
-        n_eval_episodes=n_cases,
+        eval_env,
+        n_eval_episodes=eval_env.get_attr("n_cases")[0] or DEFAULT_EVAL_EPISODES,
         eval_freq=max(cfg.eval_freq // cfg.n_envs, 1),
         log_dir=run.path,
-        use_masking=not isinstance(cfg, DQNFamilyConfig) or cfg.use_masking,
+        use_masking=cfg.uses_masking,
         verbose=verbose,
     )
     if resuming:
@@ -164,6 +170,7 @@ def _run(
         raise TrainingInterrupted(run.path) from None
     finally:
         train_env.close()
+        eval_env.close()
     model.save(run.path / "final_model.zip")
     save_checkpoint(model, run.checkpoints)
     return TrainResult(run.path, int(model.num_timesteps), model)
