@@ -30,17 +30,21 @@ from tubeclimb.env import TubeClimbEnv  # noqa: E402
 
 
 def run(env: TubeClimbEnv, steps: int, seed: int) -> tuple[float, int]:
-    """Steps/s of ``steps`` random masked steps from episode seed ``seed``; and episodes."""
+    """Steps/s of ``steps`` random masked steps from episode seed ``seed``; and episodes.
+
+    As in training, only the first reset is seeded; the action is uniform among the valid
+    ones (``integers`` into ``flatnonzero``: ``Generator.choice`` alone costs 10 us).
+    """
     rng = np.random.default_rng(seed)
     env.reset(seed=seed)
     episodes = 0
     start = time.perf_counter()
     for _ in range(steps):
-        a = int(rng.choice(np.flatnonzero(env.action_masks())))
-        _, _, term, trunc, _ = env.step(a)
+        valid = np.flatnonzero(env.action_masks())
+        _, _, term, trunc, _ = env.step(int(valid[rng.integers(len(valid))]))
         if term or trunc:
             episodes += 1
-            env.reset(seed=int(rng.integers(1 << 30)))
+            env.reset()
     return steps / (time.perf_counter() - start), episodes
 
 

@@ -172,3 +172,33 @@ def test_closed_form_knees_equal_ik_knees(default_env: TubeClimbEnv) -> None:
         verdicts.append(got)
     assert worst < 1e-9
     assert any(verdicts) and not all(verdicts)
+
+
+@pytest.mark.parametrize("task", ["square_patch", "triangular_patch"])
+def test_compiled_memo_keys_equal_numpy_keys(task: str) -> None:
+    """Destination, swing foot and memo key: the compiled route against the numpy one, with
+    near goals (the snapped-destination branch) and far ones (the heading branch). On the
+    triangular lattice grid positions sit halfway between two 1-nm keys before the shift, so
+    last-bit differences would show here."""
+    env = TubeClimbEnv(task)
+    oracle = env.oracle
+    rng = np.random.default_rng(5)
+    env.reset(seed=5)
+    kinds = set()
+    for t in range(600):
+        base, feet, swing = env.state["base"], env.state["feet_ij"], env.state["swing"]
+        goal = base + rng.normal(0, 60, 2) if t % 2 else env.state["goal"]
+        got = oracle._lookup(base, feet, swing, goal)
+        kernel, oracle.kernel = oracle.kernel, None
+        try:
+            want = oracle._lookup(base, feet, swing, goal)
+        finally:
+            oracle.kernel = kernel
+        assert got[3] == want[3]
+        np.testing.assert_allclose(got[0], want[0], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(got[1], want[1], rtol=0, atol=1e-9)
+        kinds.add(want[3][11])
+        _, _, term, trunc, _ = env.step(int(rng.choice(np.flatnonzero(env.action_masks()))))
+        if term or trunc:
+            env.reset()
+    assert kinds == {0, 1}

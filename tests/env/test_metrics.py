@@ -74,14 +74,3 @@ def test_stuck_when_next_leg_has_no_landable_point() -> None:
     assert term and info["termination_reason"] == "stuck"
     assert not info["action_mask"].any()
     assert info["reward_terms"]["terminal"] == -env.task.reward.failure_penalty
-
-
-def test_support_margin_equals_triangle_margin() -> None:
-    from tubeclimb.env.gait_env import support_margin
-    from tubeclimb.geometry import triangle_margin
-
-    rng = np.random.default_rng(4)
-    for _ in range(500):
-        tri = rng.uniform(-100, 100, (3, 2))
-        p = rng.uniform(-100, 100, 2)
-        assert support_margin(p, tri) == pytest.approx(float(triangle_margin(p, tri)), abs=1e-9)

@@ -66,7 +66,8 @@ class EpisodeSampler:
     random plugging); ``feasible(base (M, 2), feet (M, 4, 2)) -> (M,) bool`` is the stance
     test (the environment's, so starts obey the same model as every step); ``accept(spec,
     plate)`` is an extra test the environment adds (the first swing leg must have a landable
-    foot-point). ``place`` replaces :meth:`place_numpy` (the same rule, compiled).
+    foot-point). ``place`` replaces :meth:`place_numpy` and ``holes`` :meth:`holes_numpy`
+    (the same rules, compiled).
     """
 
     def __init__(
@@ -77,6 +78,7 @@ class EpisodeSampler:
         feasible: Callable[[FloatArray, FloatArray], NDArray[np.bool_]],
         plate_for: Callable[[int | None], Any],
         place: Callable[[FloatArray, FloatArray, Any], FloatArray | None] | None = None,
+        holes: Callable[[FloatArray, Any], IntArray | None] | None = None,
     ) -> None:
         self.task = task
         self.base_plate = base_plate
@@ -96,11 +98,18 @@ class EpisodeSampler:
         #: ``place(feet_xy, centred, plate) -> base | None``: the start base of a stance
         #: (:meth:`place_numpy`, or a compiled twin of it).
         self.place = place if place is not None else self.place_numpy
+        #: ``holes(feet_xy (4, 2), plate) -> ij | None``: :meth:`holes_numpy` or its twin.
+        self.holes = holes if holes is not None else self.holes_numpy
 
     def nominal_holes(self, base_xy: FloatArray, plate: Any) -> IntArray | None:
         """The holes nearest the nominal feet around ``base_xy`` (mm): (4, 2) ij when they are
         four distinct free holes, else None (the test of start stances and goals alike)."""
-        feet_ij = plate.lattice.nearest_ij(self._nominal_world + base_xy)
+        return self.holes(self._nominal_world + base_xy, plate)
+
+    def holes_numpy(self, feet_xy: FloatArray, plate: Any) -> IntArray | None:
+        """The holes nearest the points ``feet_xy`` (4, 2) (mm) when they are four distinct
+        free holes, else None: the reference route of :attr:`holes`."""
+        feet_ij = plate.lattice.nearest_ij(feet_xy)
         if len({(int(i), int(j)) for i, j in feet_ij}) < 4:
             return None
         if not bool(np.all(plate.is_free(feet_ij))):

@@ -35,17 +35,11 @@ from tubeclimb.config.task import TaskConfig, load_task
 from tubeclimb.env.episodes import EpisodeSpec
 from tubeclimb.env.masks import LandingTable, Reason
 from tubeclimb.env.metrics import EpisodeMetrics
-from tubeclimb.env.observation import build_observation, observation_space
-from tubeclimb.env.reward import (
-    RewardTerms,
-    centroid_distances,
-    max_progress_of,
-    motion_direction,
-    step_reward,
-)
+from tubeclimb.env.observation import observation_space
+from tubeclimb.env.reward import RewardTerms, step_reward
+from tubeclimb.env.stepkernel import N_NUMBERS, observation_into, step_geometry
 from tubeclimb.env.termination import OscillationMonitor
 from tubeclimb.env.world import World, build_world
-from tubeclimb.geometry import triangle_margin
 
 #: The default task: the CPR1000-like square training patch.
 DEFAULT_TASK = PROJECT_ROOT / "envs" / "tasks" / "square_patch.yaml"
@@ -69,45 +63,6 @@ def load_env_task(config: str | Path | TaskConfig | None) -> tuple[TaskConfig, P
         path = PROJECT_ROOT / "envs" / "tasks" / f"{config}.yaml"
     task, base_dir = load_task(path)
     return task, base_dir, str(path)
-
-
-def support_margin(point: NDArray[np.float64], tri: NDArray[np.float64]) -> float:
-    """Stability margin (mm) of ``point`` in triangle ``tri`` (3, 2): ``triangle_margin``.
-
-    Inside a triangle the distance to its boundary is the least distance to its three edge
-    lines, which plain floats compute several times faster than the array version; points
-    outside (never a landable step's) go to :func:`tubeclimb.geometry.triangle_margin`.
-    """
-    (ax, ay), (bx, by), (cx, cy) = tri.tolist()
-    px, py = float(point[0]), float(point[1])
-    area = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-    if area == 0.0:
-        return float(triangle_margin(point, tri))
-    sign = 1.0 if area > 0 else -1.0
-    best = math.inf
-    for (x0, y0), (x1, y1) in (((ax, ay), (bx, by)), ((bx, by), (cx, cy)), ((cx, cy), (ax, ay))):
-        ex, ey = x1 - x0, y1 - y0
-        d = sign * (ex * (py - y0) - ey * (px - x0)) / math.hypot(ex, ey)
-        if d <= 0.0:
-            return float(triangle_margin(point, tri))
-        best = min(best, d)
-    return best
-
-
-def segment_samples(start: NDArray[np.float64], end: NDArray[np.float64], step: float
-                    ) -> NDArray[np.float64]:
-    """``straight_trajectory(start, end[None], step)`` of one segment as (K, 2), mm.
-
-    The same samples (same formula, first exactly ``start``, last exactly ``end``) without
-    the batch machinery, which costs tens of microseconds per call on one segment.
-    """
-    (sx, sy), (ex, ey) = start.tolist(), end.tolist()
-    dx, dy = ex - sx, ey - sy
-    n = max(1, math.ceil(math.sqrt(dx * dx + dy * dy) / step - 1e-12))
-    t = np.arange(n + 1, dtype=np.float64)[:, None] / n
-    samples = start + t * np.array([dx, dy])
-    samples[-1] = end
-    return samples
 
 
 class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
@@ -158,6 +113,9 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         offsets_xy, valid = self.oracle.offsets_xy, self.oracle.leg_valid
         self._leg_offsets = [np.ascontiguousarray(offsets_xy[valid[k]]) for k in range(4)]
         self._support_legs = [[leg for leg in range(4) if leg != k] for k in range(4)]
+        self._cos_yaw, self._sin_yaw = math.cos(self.yaw), math.sin(self.yaw)
+        #: The step's numbers (:mod:`tubeclimb.env.stepkernel`), reused from step to step.
+        self._numbers = np.empty(N_NUMBERS)
         self._table: LandingTable | None = None
         self._last_start: tuple[EpisodeSpec, Any, LandingTable] | None = None
         self._plate: Any = self.world.plate
@@ -239,41 +197,35 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         self, action: int | np.integer
     ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         """Move the swing foot to foot-point ``action`` (see the module docstring)."""
-        assert self._table is not None, "call reset() first"
-        a = int(action)
         table = self._table
+        assert table is not None, "call reset() first"
+        a = int(action)
         if not (0 <= a < self.n_actions) or not table.mask[a]:
             return self._invalid(a)
         task = self.task
         k = self._swing
-        feet_xy = self._feet_xy
-        old_ij = self._feet[k].copy()
-        new_ij = table.targets_ij[a].copy()
-        new_xy = self.lattice.to_xy(new_ij)
-        u = motion_direction(self._base, self._goal, self._line_dir)
-        (nx, ny), (ox, oy) = new_xy.tolist(), feet_xy[k].tolist()
-        progress = (nx - ox) * float(u[0]) + (ny - oy) * float(u[1])
-        d_max = max_progress_of(self._leg_offsets[k], u)
+        nxt = (k + 1) % 4
+        new_ij = table.target_ij(a)
         target = table.base_target[a].copy()
-        trajectory = segment_samples(self._base, target, self.world.planner.trajectory_step)
-        feet_new = feet_xy.copy()
-        feet_new[k] = new_xy
+        numbers = self._numbers
+        feet_new, trajectory, deviations = step_geometry(
+            self._base, self._goal, self._line_dir, self._start, self._feet_xy, k, new_ij,
+            self.oracle.basis, target, self._leg_offsets[k], self.world.planner.trajectory_step,
+            numbers,
+        )
+        progress, d_max, margin, l_cb, l_cl, dist, stride = numbers.tolist()
         info: dict[str, Any] = {}
         if task.verify_with_pybullet:
             info["pybullet"] = self._verify(feet_new, target)
 
+        old_ij = self._feet[k].copy()
         self._feet[k] = new_ij
         self._feet_xy = feet_new
         self._base = target
-        self._swing = (k + 1) % 4
+        self._swing = nxt
         self._steps += 1
-        self._trace.append(target.copy())
-        support = feet_new[self._support_legs[self._swing]]
-        margin = support_margin(target, support)
-        l_cb, l_cl = centroid_distances(support, target, self._start, self._goal)
+        self._trace.append(target)
         terms = step_reward(task.reward, self.pitch, progress, d_max, l_cb, l_cl)
-        tx, ty = target.tolist()
-        dist = math.hypot(float(self._goal[0]) - tx, float(self._goal[1]) - ty)
 
         reason: str | None = None
         terminal = 0.0
@@ -283,22 +235,20 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         else:
             reason = self._monitor.update(k, old_ij, new_ij, dist)
         self._table = self._evaluate()
-        if reason is None and not self._table.mask.any():
+        if reason is None and self._table.n_landable == 0:
             reason = STUCK
         if reason is not None and reason != SUCCESS:
             terminal = -task.reward.failure_penalty
-        terms = RewardTerms(terms.step, terms.progress, terms.centroid_base,
-                            terms.centroid_line, terminal)
+        terms = terms.with_terminal(terminal)
         reward = terms.total
-        stride = math.hypot(nx - ox, ny - oy)
-        self._metrics.record_step(stride, margin, trajectory, reward)
+        self._metrics.record_step(stride, margin, trajectory, reward, deviations)
         if task.verify_with_pybullet and not all(info["pybullet"]["ok"]):
             self._metrics.pybullet_rejections += 1
         terminated = reason is not None
         truncated = not terminated and self._steps >= task.termination.max_steps
         info.update({
             "action_mask": self._table.action_mask(),
-            "swing_leg": self._swing,
+            "swing_leg": nxt,
             "stride_length": stride,
             "stability_margin": margin,
             "stable": margin >= self._stable_margin,
@@ -334,20 +284,22 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
 
     # ------------------------------------------------------------------ internals
     def _evaluate(self) -> LandingTable:
-        return self.oracle.evaluate(self._plate, self._base, self._feet, self._swing, self._goal)
+        return self.oracle.evaluate(self._plate, self._base, self._feet, self._swing, self._goal,
+                                    self._feet_xy)
 
     def _start_ok(self, spec: EpisodeSpec, plate: Any) -> bool:
         """A start is usable when the first swing leg has a landable foot-point."""
         table = self.oracle.evaluate(plate, spec.start_base, spec.feet_ij, 0, spec.goal)
         self._last_start = (spec, plate, table)
-        return bool(table.mask.any())
+        return table.n_landable > 0
 
     def _obs(self) -> NDArray[np.float32]:
+        """:func:`~tubeclimb.env.observation.build_observation` of the state, compiled."""
         assert self._table is not None
-        return build_observation(
-            self._base, self.yaw, self._goal, self._feet_xy, self._swing,
-            self._table.mask, self.pitch, self._bound,
-        )
+        obs = np.empty(self.observation_space.shape, dtype=np.float32)
+        observation_into(obs, self._base, self._cos_yaw, self._sin_yaw, self._goal,
+                         self._feet_xy, self._swing, self._table.mask, self.pitch, self._bound)
+        return obs
 
     def _invalid(self, a: int) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         """An action that is not landable: penalty, no state change, the episode ends."""

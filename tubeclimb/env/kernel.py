@@ -46,6 +46,17 @@ NO_BASE_MOTION = 8
 #: Rounding slack of every half-plane and rectangle membership test, mm (as in the numpy route).
 _TOL = 1e-9
 
+#: The decorator of every function that allocates nothing: compiled without numba's reference
+#: counting. With it, each inlined call of a helper taking arrays (``stance_ok`` and the like,
+#: called ~500 times per state) increfs and decrefs every array argument with atomic
+#: instructions, which measured 65 % of the kernel's time; these functions only read their
+#: arrays and write into scratch the caller allocated, so no count is needed. Arrays are made
+#: in the few functions that keep plain ``numba.njit`` (:func:`table_kernel` and the starts).
+no_refcount = numba.njit(cache=True, _nrt=False)
+#: Rows (of 2) of :func:`geometry_kernel`'s scratch: support triangle (3), half-plane normals
+#: (7), their offsets (7, first column), the stance test's work rows (4 x 6 = 12 rows of 2).
+SCRATCH_ROWS = 29
+
 
 @numba.njit(cache=True, inline="always")
 def _seg_dist(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
@@ -166,7 +177,7 @@ _TIE = 1e-6
 _MIN_H2 = 1e-4
 
 
-@numba.njit(cache=True)
+@no_refcount
 def _legs_collide(legs: FloatArray, consts: FloatArray, links: IntArray, work: FloatArray) -> bool:
     """The exact leg-leg test of ``TableFeasibility._collide`` for the feet in ``work``.
 
@@ -216,7 +227,7 @@ def _knees(legs: FloatArray, work: FloatArray) -> bool:
     return True
 
 
-@numba.njit(cache=True)
+@no_refcount
 def _knees_trig(legs: FloatArray, work: FloatArray) -> None:
     """Knees into ``work[:, 4:6]`` as the reference computes them: IK (no margins), then FK."""
     for leg in range(4):
@@ -258,7 +269,7 @@ def _link_distance(legs: FloatArray, work: FloatArray, links: IntArray, k: int) 
     return dist
 
 
-@numba.njit(cache=True)
+@no_refcount
 def _links_collide(legs: FloatArray, consts: FloatArray, links: IntArray, work: FloatArray
                    ) -> bool:
     """Some link pair closer than the clearance, with the knees in ``work``."""
@@ -268,7 +279,7 @@ def _links_collide(legs: FloatArray, consts: FloatArray, links: IntArray, work: 
     return False
 
 
-@numba.njit(cache=True)
+@no_refcount
 def _links_tie(legs: FloatArray, consts: FloatArray, links: IntArray, work: FloatArray) -> int:
     """1 if some link pair is clearly closer than the clearance, 0 if none comes within
     :data:`_TIE` of it, -1 otherwise (undecided: a tie)."""
@@ -293,7 +304,7 @@ def _joint(legs: FloatArray, work: FloatArray, leg: int, point: int) -> tuple[fl
     return work[leg, 0], work[leg, 1]
 
 
-@numba.njit(cache=True)
+@no_refcount
 def _path_ok(bx: float, by: float, ex: float, ey: float, step: float, c: float, s: float,
              feet: FloatArray, legs: FloatArray, consts: FloatArray,
              table: NDArray[np.int16], split: IntArray,
@@ -326,7 +337,7 @@ def _inside(x: float, y: float, nrm: FloatArray, off: FloatArray) -> bool:
     return True
 
 
-@numba.njit(cache=True)
+@no_refcount
 def _halfplanes(sup: FloatArray, c: float, s: float, rect_margin: float, threshold: float,
                 cx: float, cy: float, max_offset: float, use_centre: bool,
                 nrm: FloatArray, off: FloatArray) -> None:
@@ -364,7 +375,7 @@ def _halfplanes(sup: FloatArray, c: float, s: float, rect_margin: float, thresho
         off[4] = -np.inf
 
 
-@numba.njit(cache=True)
+@no_refcount
 def _project(d0: float, d1: float, nrm: FloatArray, off: FloatArray) -> tuple[float, float, bool]:
     """``project_onto_region`` of one region: nearest KKT candidate (0, 1 or 2 active)."""
     h = off.shape[0]
@@ -389,15 +400,16 @@ def _project(d0: float, d1: float, nrm: FloatArray, off: FloatArray) -> tuple[fl
                 continue
             x = (off[i] * nrm[j, 1] - off[j] * nrm[i, 1]) / det
             y = (nrm[i, 0] * off[j] - nrm[j, 0] * off[i]) / det
-        if not np.isfinite(x) or not _inside(x, y, nrm, off):
-            continue
+        # The distance first: a candidate that cannot beat the best so far needs no
+        # membership test (same winner: the first nearest member, as in the numpy route).
         dist = (x - d0) ** 2 + (y - d1) ** 2
-        if dist < best:
-            best, bx, by = dist, x, y
+        if not dist < best or not np.isfinite(x) or not _inside(x, y, nrm, off):
+            continue
+        best, bx, by = dist, x, y
     return bx, by, np.isfinite(best)
 
 
-@numba.njit(cache=True)
+@no_refcount
 def _snap(x: float, y: float, nrm: FloatArray, off: FloatArray, basis: FloatArray,
           inv: FloatArray, sub: float) -> tuple[float, float]:
     """``snap_inside`` of one point: the nearest refined-grid corner inside its region."""
@@ -418,42 +430,40 @@ def _snap(x: float, y: float, nrm: FloatArray, off: FloatArray, basis: FloatArra
     return sx, sy
 
 
-@numba.njit(cache=True)
+@no_refcount
 def geometry_kernel(
     base: FloatArray, feet_xy: FloatArray, swing: int, dest: FloatArray, idx: IntArray,
     offsets_xy: FloatArray, c: float, s: float, sup_params: Any, planner_params: Any,
     legs: FloatArray, consts: FloatArray, table: NDArray[np.int16],
     split: IntArray, links: IntArray,
     reasons: NDArray[np.int8], desired: FloatArray, target: FloatArray,
+    feet: FloatArray, scratch: FloatArray,
 ) -> None:
     """Stages 4-6 for candidates ``idx``: fill ``reasons``, ``desired`` and ``target`` (N, ...).
 
     ``sup_params``: (rect_margin, threshold, max_offset, use_centre, nominal_offset (2,),
     basis (2, 2), inverse basis, subdivisions); ``planner_params``: (margin, grid offsets
     (P, 2) heading frame in ring order, trajectory_step); ``legs`` ... ``links``: the stance
-    tables and robot (:func:`stance_ok`). All mm, plate frame.
+    tables and robot (:func:`stance_ok`). All mm, plate frame. ``feet`` (4, 2) and
+    ``scratch`` (:data:`SCRATCH_ROWS`, 2) are the caller's work space (this function allocates
+    nothing, see :data:`no_refcount`).
     """
     rect_margin, threshold, max_offset, use_centre, nominal, basis, inv, sub = sup_params
     margin, grid, step = planner_params
     bx, by = base[0], base[1]
     nxt = (swing + 1) % 4
-    feet = feet_xy.copy()
-    sup = np.empty((3, 2))
-    nrm = np.empty((7, 2))
-    off = np.empty(7)
-    work = np.empty((4, 6))
+    for leg in range(4):
+        feet[leg, 0], feet[leg, 1] = feet_xy[leg, 0], feet_xy[leg, 1]
+    sup = scratch[0:3]
+    nrm = scratch[3:10]
+    off = scratch[10:17, 0]
+    work = scratch[17:29].reshape((4, 6))
 
-    def ok_at(x: float, y: float) -> bool:  # the whole stance with the base at (x, y)
-        return stance_ok(x, y, c, s, feet, legs, consts, table, split, links, work, swing)
-
-    def path_ok(x: float, y: float, end_known: bool) -> bool:  # the straight path to (x, y)
-        return _path_ok(bx, by, x, y, step, c, s, feet, legs, consts, table, split,
-                        links, work, swing, end_known)
-
-    for a in idx:
+    for q in range(idx.shape[0]):
+        a = idx[q]
         feet[swing, 0] = feet_xy[swing, 0] + offsets_xy[a, 0]
         feet[swing, 1] = feet_xy[swing, 1] + offsets_xy[a, 1]
-        if not ok_at(bx, by):
+        if not stance_ok(bx, by, c, s, feet, legs, consts, table, split, links, work, swing):
             reasons[a] = LANDING_INFEASIBLE
             continue
         v = 0
@@ -484,7 +494,10 @@ def geometry_kernel(
             continue
         # Every path starts at the landing stance, feasible (checked above): the planner's
         # START_INFEASIBLE cannot occur, and no path needs its first sample tested again.
-        if _inside(px, py, nrm, off) and ok_at(px, py) and path_ok(px, py, True):
+        if (_inside(px, py, nrm, off)
+                and stance_ok(px, py, c, s, feet, legs, consts, table, split, links, work, swing)
+                and _path_ok(bx, by, px, py, step, c, s, feet, legs, consts, table, split,
+                             links, work, swing, True)):
             reasons[a] = 0
             target[a, 0], target[a, 1] = px, py
             continue
@@ -496,9 +509,11 @@ def geometry_kernel(
                 continue
             ex = c * u0 - s * u1
             ey = s * u0 + c * u1
-            if not _inside(ex, ey, nrm, off) or not ok_at(ex, ey):
+            if not _inside(ex, ey, nrm, off) or not stance_ok(
+                    ex, ey, c, s, feet, legs, consts, table, split, links, work, swing):
                 continue
-            if path_ok(ex, ey, True):
+            if _path_ok(bx, by, ex, ey, step, c, s, feet, legs, consts, table, split,
+                        links, work, swing, True):
                 reasons[a] = 0
                 target[a, 0], target[a, 1] = ex, ey
                 break
@@ -514,7 +529,7 @@ def _point_seg(px: float, py: float, ax: float, ay: float, bx: float, by: float)
     return math.sqrt(dx * dx + dy * dy)
 
 
-@numba.njit(cache=True)
+@no_refcount
 def triangle_margin_of(px: float, py: float, tri: FloatArray) -> float:
     """``tubeclimb.geometry.triangle_margin`` of one point in one triangle (3, 2), mm."""
     x0, y0, x1, y1, x2, y2 = tri[0, 0], tri[0, 1], tri[1, 0], tri[1, 1], tri[2, 0], tri[2, 1]
@@ -567,7 +582,38 @@ def start_stance_kernel(feet_xy: FloatArray, centre: FloatArray, c: float, s: fl
     return stance_ok(out[0], out[1], c, s, feet_xy, legs, consts, table, split, links, work)
 
 
-@numba.njit(cache=True)
+@no_refcount
+def nominal_holes_kernel(points: FloatArray, basis: FloatArray, inv: FloatArray,
+                         codes: NDArray[np.int8], lo: IntArray, out: IntArray) -> bool:
+    """``EpisodeSampler.nominal_holes`` of the nominal feet ``points`` (4, 2) (mm): each
+    point's nearest lattice point into ``out`` (4, 2) (``Lattice.nearest_ij``'s rule: the
+    nearest corner of the cell holding it, the first in corner order on a tie), and whether
+    they are four distinct free holes (code 0 in the :class:`~tubeclimb.env.masks.PlateCodes`
+    grid ``codes`` with corner ``lo``)."""
+    n0, n1 = codes.shape
+    for p in range(points.shape[0]):
+        x, y = points[p, 0], points[p, 1]
+        i0 = np.int64(math.floor(x * inv[0, 0] + y * inv[0, 1]))
+        j0 = np.int64(math.floor(x * inv[1, 0] + y * inv[1, 1]))
+        best = np.inf
+        for k in range(4):  # corners (i, j), (i + 1, j), (i, j + 1), (i + 1, j + 1)
+            i, j = i0 + (k & 1), j0 + (k >> 1)
+            cx = i * basis[0, 0] + j * basis[0, 1]
+            cy = i * basis[1, 0] + j * basis[1, 1]
+            d2 = (cx - x) ** 2 + (cy - y) ** 2
+            if d2 < best:
+                best, out[p, 0], out[p, 1] = d2, i, j
+    for p in range(points.shape[0]):
+        for q in range(p):
+            if out[p, 0] == out[q, 0] and out[p, 1] == out[q, 1]:
+                return False
+        u, v = out[p, 0] - lo[0], out[p, 1] - lo[1]
+        if not (0 <= u < n0 and 0 <= v < n1) or codes[u, v] != 0:
+            return False
+    return True
+
+
+@no_refcount
 def plate_kernel(feet_ij: IntArray, swing: int, offsets: IntArray, codes: NDArray[np.int8],
                  lo: IntArray, plate: NDArray[np.int8]) -> None:
     """Stage 2: the plate's own code of every target hole into ``plate`` (N,), from the
@@ -579,7 +625,7 @@ def plate_kernel(feet_ij: IntArray, swing: int, offsets: IntArray, codes: NDArra
         plate[a] = codes[u, v] if 0 <= u < n0 and 0 <= v < n1 else NO_HOLE
 
 
-@numba.njit(cache=True)
+@no_refcount
 def screen_kernel(
     feet_ij: IntArray, swing: int, offsets: IntArray, valid: NDArray[np.bool_],
     codes: NDArray[np.int8], lo: IntArray, rel: NDArray[np.int8], plate: NDArray[np.int8],
@@ -621,41 +667,91 @@ def _final_reason(rel: int, plate: int) -> int:
     return plate if plate != 0 and rel != OUT_OF_WORKSPACE else rel
 
 
-@numba.njit(cache=True)
+@no_refcount
 def finish_kernel(rel: NDArray[np.int8], plate: NDArray[np.int8], raw_target: FloatArray,
-                  reasons: NDArray[np.int8], mask: NDArray[np.bool_], target: FloatArray) -> None:
+                  reasons: NDArray[np.int8], mask: NDArray[np.bool_], target: FloatArray) -> int:
     """Final ``reasons``, ``mask`` and ``target`` (``raw_target`` where landable, else NaN)
-    from the relative reasons and the plate's codes."""
+    from the relative reasons and the plate's codes; returns the number of landable actions."""
+    count = 0
     for a in range(rel.shape[0]):
         r = _final_reason(rel[a], plate[a])
         reasons[a] = r
         mask[a] = r == 0
         if r == 0:
             target[a, 0], target[a, 1] = raw_target[a, 0], raw_target[a, 1]
+            count += 1
         else:
             target[a, 0] = target[a, 1] = np.nan
+    return count
+
+
+@no_refcount
+def state_key(base: FloatArray, goal: FloatArray, feet_ij: IntArray, swing: int,
+              basis: FloatArray, inv: FloatArray, near_goal: float, bins: int, sub: float,
+              far: float, key_scale: float, key_shift: float, dest: FloatArray, ref: FloatArray
+              ) -> tuple[int, int, int, int, int, int, int, int, int, int, int, int, int, int]:
+    """``LandingOracle.destination`` into ``dest`` (2,), the swing foot's centre into ``ref``
+    (2,), and ``LandingOracle._memo_key``'s 14 integers (all mm; see those methods)."""
+    bx, by = base[0], base[1]
+    dx, dy = goal[0] - bx, goal[1] - by
+    si, sj = feet_ij[swing, 0], feet_ij[swing, 1]
+    if dx * dx + dy * dy > near_goal**2:
+        step = 2.0 * np.pi / bins
+        q = round(math.atan2(dy, dx) / step) % bins
+        ang = q * step
+        dest[0], dest[1] = bx + far * math.cos(ang), by + far * math.sin(ang)
+        kind, k1, k2 = 0, q, 0
+    else:
+        g0 = np.int64(np.rint((goal[0] * inv[0, 0] + goal[1] * inv[0, 1]) * sub))
+        g1 = np.int64(np.rint((goal[0] * inv[1, 0] + goal[1] * inv[1, 1]) * sub))
+        dest[0] = (g0 / sub) * basis[0, 0] + (g1 / sub) * basis[0, 1]
+        dest[1] = (g0 / sub) * basis[1, 0] + (g1 / sub) * basis[1, 1]
+        kind, k1, k2 = 1, g0 - si * np.int64(sub), g1 - sj * np.int64(sub)
+    ref[0] = basis[0, 0] * si + basis[0, 1] * sj
+    ref[1] = basis[1, 0] * si + basis[1, 1] * sj
+    f = feet_ij
+    return (swing, f[0, 0] - si, f[0, 1] - sj, f[1, 0] - si, f[1, 1] - sj, f[2, 0] - si,
+            f[2, 1] - sj, f[3, 0] - si, f[3, 1] - sj, round((bx - ref[0]) * key_scale + key_shift),
+            round((by - ref[1]) * key_scale + key_shift), kind, k1, k2)
 
 
 @numba.njit(cache=True)
+def memo_entry(rel: NDArray[np.int8], target: FloatArray, ref: FloatArray
+               ) -> tuple[IntArray, FloatArray]:
+    """The memo's arrays of a relative table: landable actions (``rel == 0``) and their
+    targets relative to the swing foot ``ref`` (``LandingOracle._store``'s numpy lines)."""
+    landable = np.flatnonzero(rel == 0)
+    out = np.empty((landable.shape[0], 2))
+    for k in range(landable.shape[0]):
+        out[k, 0] = target[landable[k], 0] - ref[0]
+        out[k, 1] = target[landable[k], 1] - ref[1]
+    return landable, out
+
+
+@no_refcount
 def hit_kernel(
     feet_ij: IntArray, swing: int, offsets: IntArray, codes: NDArray[np.int8], lo: IntArray,
     rel: NDArray[np.int8], landable: IntArray, rel_target: FloatArray, ref: FloatArray,
     plate: NDArray[np.int8], reasons: NDArray[np.int8], mask: NDArray[np.bool_],
     target: FloatArray, desired: FloatArray,
-) -> None:
+) -> int:
     """The table of a memo hit: entry (``rel``, ``landable``, their targets relative to the
-    swing foot ``ref``) plus this plate's codes. Desired points are not memoised (NaN)."""
+    swing foot ``ref``) plus this plate's codes. Desired points are not memoised (NaN).
+    Returns the number of landable actions."""
     plate_kernel(feet_ij, swing, offsets, codes, lo, plate)
     for a in range(rel.shape[0]):
         r = _final_reason(rel[a], plate[a])
         reasons[a] = r
         mask[a] = r == 0
         target[a, 0] = target[a, 1] = desired[a, 0] = desired[a, 1] = np.nan
+    count = 0
     for k in range(landable.shape[0]):
         a = landable[k]
         if mask[a]:
             target[a, 0] = rel_target[k, 0] + ref[0]
             target[a, 1] = rel_target[k, 1] + ref[1]
+            count += 1
+    return count
 
 
 @numba.njit(cache=True)
@@ -668,21 +764,23 @@ def table_kernel(
     split: IntArray, links: IntArray,
     rel: NDArray[np.int8], plate: NDArray[np.int8], desired: FloatArray, raw_target: FloatArray,
     reasons: NDArray[np.int8], mask: NDArray[np.bool_], target: FloatArray,
-) -> None:
+) -> int:
     """The whole table of one state in one call: stages 1-3 (:func:`screen_kernel`), 4-6
     (:func:`geometry_kernel`) and the plate on top (:func:`finish_kernel`).
 
     ``rel``, ``desired`` and ``raw_target`` get the plate-independent results (what the memo
-    keeps); ``desired`` and ``raw_target`` must come in NaN-filled. One dispatch instead of
-    four: a numba call costs microseconds of argument checking.
+    keeps; NaN where not computed). One dispatch instead of four: a numba call costs
+    microseconds of argument checking.
     """
+    for a in range(desired.shape[0]):
+        desired[a, 0] = desired[a, 1] = raw_target[a, 0] = raw_target[a, 1] = np.nan
     screen_kernel(feet_ij, swing, offsets, valid, codes, lo, rel, plate)
     idx = todo_indices(rel, plate, skip_blocked)
     if idx.shape[0]:
         geometry_kernel(base, feet_xy, swing, dest, idx, offsets_xy, c, s, sup_params,
                         planner_params, legs, consts, table, split, links, rel,
-                        desired, raw_target)
-    finish_kernel(rel, plate, raw_target, reasons, mask, target)
+                        desired, raw_target, np.empty((4, 2)), np.empty((SCRATCH_ROWS, 2)))
+    return finish_kernel(rel, plate, raw_target, reasons, mask, target)
 
 
 class KernelGeometry:
@@ -746,6 +844,16 @@ class KernelGeometry:
             return None
         return out
 
+    def nominal_holes(self, feet_xy: FloatArray, codes: Any) -> IntArray | None:
+        """The holes nearest the points ``feet_xy`` (4, 2) (mm) when they are four distinct free
+        holes of the plate whose :class:`~tubeclimb.env.masks.PlateCodes` are ``codes``, else
+        None (``EpisodeSampler.holes_numpy``'s rule)."""
+        out = np.empty((4, 2), dtype=np.int64)
+        basis, inv = self.sup[5], self.sup[6]
+        ok = nominal_holes_kernel(np.ascontiguousarray(feet_xy, dtype=np.float64), basis, inv,
+                                  codes.codes, codes.lo, out)
+        return out if ok else None
+
     def applies(self, base: FloatArray) -> bool:
         """Whether the tables decide every stance of this state (no keep-out zone near)."""
         ko = self.keepouts
@@ -754,8 +862,9 @@ class KernelGeometry:
     def table(self, base: FloatArray, feet_ij: IntArray, feet_xy: FloatArray, swing: int,
               dest: FloatArray, offsets: IntArray, offsets_xy: FloatArray,
               valid: NDArray[np.bool_], codes: NDArray[np.int8], lo: IntArray,
-              skip_blocked: bool, out: tuple) -> None:
+              skip_blocked: bool, out: tuple) -> int:
         """Stages 1-6 and the plate on top, into ``out`` = (rel, plate, desired, raw_target,
-        reasons, mask, target) (see :func:`table_kernel`)."""
-        table_kernel(base, feet_ij, feet_xy, swing, dest, offsets, offsets_xy, valid, codes, lo,
-                     skip_blocked, self.c, self.s, self.sup, self.plan, *self.tab, *out)
+        reasons, mask, target) (see :func:`table_kernel`); the number of landable actions."""
+        return table_kernel(base, feet_ij, feet_xy, swing, dest, offsets, offsets_xy, valid,
+                            codes, lo, skip_blocked, self.c, self.s, self.sup, self.plan,
+                            *self.tab, *out)

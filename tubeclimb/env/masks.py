@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
 from enum import IntEnum
 from typing import Any
 
@@ -53,6 +52,11 @@ IntArray = NDArray[np.int64]
 
 #: Key rounding of relative positions, 1/mm (1 nm): far below any geometric tolerance.
 _KEY_SCALE = 1e6
+#: Shift (in key units) before that rounding. Grid positions of the triangular lattice are
+#: multiples of pitch / 32 = 777812.5 nm: exactly halfway between two keys, where a last-bit
+#: difference in a position would split one relative state into two keys. A quarter unit
+#: moves every grid position a quarter unit away from a rounding boundary.
+_KEY_SHIFT = 0.25
 #: Distance (mm) of the far destination that stands for a distant goal's direction.
 _FAR = 10_000.0
 #: ``legs_ok(points (U, M, 2), stance (U,)) -> (U, M)``: every leg feasible with the base there.
@@ -105,16 +109,44 @@ class Reason(IntEnum):
     NO_BASE_MOTION = 8
 
 
-@dataclass(frozen=True)
 class LandingTable:
-    """Landability of every action of one state (all arrays have N rows; mm, lattice ij)."""
+    """Landability of every action of one state (all arrays have N rows; mm, lattice ij).
 
-    swing: int
-    mask: NDArray[np.bool_]
-    reasons: NDArray[np.int8]
-    targets_ij: IntArray
-    desired: FloatArray  #: desired base position after landing (NaN where not computed)
-    base_target: FloatArray  #: base position after the motion (NaN where not landable)
+    Read-only by convention. A plain class with slots, not a frozen dataclass: the environment
+    makes one per step, and the frozen ``__init__`` alone cost more than a memo hit's lookup.
+    ``targets_ij`` (the target hole of every action) is derived when first asked for: the
+    environment itself only needs the chosen action's.
+    """
+
+    __slots__ = ("swing", "mask", "reasons", "desired", "base_target", "n_landable", "_origin",
+                 "_offsets", "_targets")
+
+    def __init__(self, swing: int, mask: NDArray[np.bool_], reasons: NDArray[np.int8],
+                 origin_ij: IntArray, offsets: IntArray, desired: FloatArray,
+                 base_target: FloatArray, n_landable: int | None = None) -> None:
+        self.swing = swing
+        self.mask = mask
+        #: the number of landable actions (0: the swing leg is stuck)
+        self.n_landable = int(mask.sum()) if n_landable is None else n_landable
+        self.reasons = reasons
+        #: desired base position after landing (NaN where not computed)
+        self.desired = desired
+        #: base position after the motion (NaN where not landable)
+        self.base_target = base_target
+        self._origin = origin_ij
+        self._offsets = offsets
+        self._targets: IntArray | None = None
+
+    @property
+    def targets_ij(self) -> IntArray:
+        """Target hole (N, 2) of every action: the swing foot's hole plus the offsets."""
+        if self._targets is None:
+            self._targets = self._origin + self._offsets
+        return self._targets
+
+    def target_ij(self, action: int) -> IntArray:
+        """Target hole (2,) of one action."""
+        return self._origin + self._offsets[action]
 
     def action_mask(self) -> NDArray[np.bool_]:
         """A copy of the mask (callers may keep it)."""
@@ -235,8 +267,14 @@ class LandingOracle:
         self.max_memo = int(max_memo)
         #: Compiled stages 4-6 (:class:`tubeclimb.env.kernel.KernelGeometry`), or None: numpy.
         self.kernel: Any = None
+        #: :mod:`tubeclimb.env.kernel` once compiled masks are asked for (importing it loads
+        #: numba, which the numpy route does without).
+        self.kernel_module: Any = None
         if compiled:
+            from tubeclimb.env import kernel as kernel_module
             from tubeclimb.env.kernel import KernelGeometry
+
+            self.kernel_module = kernel_module
 
             self.kernel = KernelGeometry(
                 feasibility, planner, yaw=self.yaw, rect_margin=self.rect_margin,
@@ -257,7 +295,7 @@ class LandingOracle:
         """N, the size of the action set."""
         return self.offsets.shape[0]
 
-    def _plate_codes(self, plate: Any) -> PlateCodes:
+    def plate_codes(self, plate: Any) -> PlateCodes:
         """The reason-code grid of ``plate`` (kept for the last few plates seen)."""
         got = self._codes.get(id(plate))
         if got is None or got[0] is not plate:
@@ -287,12 +325,13 @@ class LandingOracle:
         destination is fixed by the relative state and a small integer key, which is what lets
         whole landing tables be memoised.
         """
-        dx, dy = float(goal[0] - base[0]), float(goal[1] - base[1])
+        (bx, by), (gx, gy) = base.tolist(), goal.tolist()  # floats: numpy scalars are slow
+        dx, dy = gx - bx, gy - by
         if dx * dx + dy * dy > self.near_goal**2:
             step = 2.0 * math.pi / self.direction_bins
             q = round(math.atan2(dy, dx) / step) % self.direction_bins
             ang = q * step
-            dest = np.array([base[0] + _FAR * math.cos(ang), base[1] + _FAR * math.sin(ang)])
+            dest = np.array([bx + _FAR * math.cos(ang), by + _FAR * math.sin(ang)])
             return dest, (0, q)
         grid = np.rint(goal @ self._inv_basis.T * self.subdivisions).astype(np.int64)
         dest = (grid / self.subdivisions) @ self.basis.T
@@ -300,13 +339,18 @@ class LandingOracle:
         return dest, (1, int(rel[0]), int(rel[1]))
 
     def evaluate(
-        self, plate: Any, base: FloatArray, feet_ij: IntArray, swing: int, goal: FloatArray
+        self, plate: Any, base: FloatArray, feet_ij: IntArray, swing: int, goal: FloatArray,
+        feet_xy: FloatArray | None = None,
     ) -> LandingTable:
-        """The landing table of the state (base mm, feet ij, swing leg) toward ``goal`` (mm)."""
+        """The landing table of the state (base mm, feet ij, swing leg) toward ``goal`` (mm).
+
+        ``feet_xy``: the feet's hole centres (``lattice.to_xy(feet_ij)``), when the caller
+        keeps them (the environment does), to save converting them again.
+        """
         if self.kernel is not None:
-            return self._evaluate_compiled(plate, base, feet_ij, swing, goal)
+            return self._evaluate_compiled(plate, base, feet_ij, swing, goal, feet_xy)
         cand = feet_ij[swing] + self.offsets
-        plate_codes = self._plate_codes(plate).lookup(cand)
+        plate_codes = self.plate_codes(plate).lookup(cand)
         dest, ref, use_memo, key, entry = self._lookup(base, feet_ij, swing, goal)
         if entry is None:
             self.misses += 1
@@ -327,28 +371,36 @@ class LandingOracle:
         reasons[blocked] = plate_codes[blocked]
         mask = reasons == Reason.LANDABLE
         target[~mask] = np.nan
-        return LandingTable(
-            swing=swing, mask=mask, reasons=reasons, targets_ij=cand, desired=desired,
-            base_target=target,
-        )
+        return LandingTable(swing, mask, reasons, feet_ij[swing].copy(), self.offsets, desired,
+                            target)
 
     @staticmethod
     def _memo_key(base: FloatArray, ref: FloatArray, feet_ij: IntArray, swing: int,
-                  dest_key: tuple) -> tuple:
-        """The relative state: swing leg, feet and base relative to the swing foot, destination."""
-        rel_base = (round((base[0] - ref[0]) * _KEY_SCALE), round((base[1] - ref[1]) * _KEY_SCALE))
-        return (swing, (feet_ij - feet_ij[swing]).tobytes(), rel_base, dest_key)
+                  dest_key: tuple) -> tuple[int, ...]:
+        """The relative state as 14 integers: the swing leg, the feet relative to the swing
+        foot (8), the base relative to it (2, in units of 1 / ``_KEY_SCALE`` mm) and the
+        destination key padded to 3 (the layout :func:`tubeclimb.env.kernel.state_key`
+        returns)."""
+        (bx, by), (rx, ry) = base.tolist(), ref.tolist()  # floats: numpy scalars are slow
+        rel_base = (round((bx - rx) * _KEY_SCALE + _KEY_SHIFT),
+                    round((by - ry) * _KEY_SCALE + _KEY_SHIFT))
+        rel_feet = (feet_ij - feet_ij[swing]).ravel().tolist()
+        return (swing, *rel_feet, *rel_base, *dest_key, *(0,) * (3 - len(dest_key)))
 
     def _store(self, key: tuple, rel: NDArray[np.int8], target: FloatArray, ref: FloatArray
                ) -> None:
         """Memoise a relative table: its reasons, landable actions and their relative targets."""
         if len(self.memo) >= self.max_memo:
             self.memo.clear()
+        if self.kernel_module is not None:
+            self.memo[key] = (rel, *self.kernel_module.memo_entry(rel, target, ref))
+            return
         landable = np.flatnonzero(rel == 0)
         self.memo[key] = (rel, landable, target[landable] - ref)
 
     def _evaluate_compiled(
-        self, plate: Any, base: FloatArray, feet_ij: IntArray, swing: int, goal: FloatArray
+        self, plate: Any, base: FloatArray, feet_ij: IntArray, swing: int, goal: FloatArray,
+        feet_xy: FloatArray | None,
     ) -> LandingTable:
         """:meth:`evaluate` with stages 1-6 and the result arrays in :mod:`.kernel`.
 
@@ -356,52 +408,62 @@ class LandingOracle:
         call, a miss one more where the tables decide alone (no keep-out zone near), else the
         numpy geometry between the compiled screening and finishing.
         """
-        from tubeclimb.env import kernel as kn
-
+        kn = self.kernel_module
         n = self.n_actions
-        codes = self._plate_codes(plate)
+        codes = self.plate_codes(plate)
         dest, ref, use_memo, key, entry = self._lookup(base, feet_ij, swing, goal)
         plate_c = np.empty(n, dtype=np.int8)
         reasons = np.empty(n, dtype=np.int8)
         mask = np.empty(n, dtype=bool)
         target = np.empty((n, 2))
+        desired = np.empty((n, 2))
         if entry is not None:
             self.hits += 1
-            desired = np.empty((n, 2))
-            kn.hit_kernel(feet_ij, swing, self.offsets, codes.codes, codes.lo, *entry, ref,
-                          plate_c, reasons, mask, target, desired)
+            count = kn.hit_kernel(feet_ij, swing, self.offsets, codes.codes, codes.lo, *entry,
+                                  ref, plate_c, reasons, mask, target, desired)
         else:
             self.misses += 1
             rel = np.empty(n, dtype=np.int8)
-            desired = np.full((n, 2), np.nan)
-            raw = np.full((n, 2), np.nan)
-            feet_xy = self.lattice.to_xy(feet_ij)
+            raw = np.empty((n, 2))
+            if feet_xy is None:
+                feet_xy = self.lattice.to_xy(feet_ij)
             valid = self.leg_valid[swing]
             if self.kernel.applies(base):
-                self.kernel.table(base, feet_ij, feet_xy, swing, dest, self.offsets,
-                                  self.offsets_xy, valid, codes.codes, codes.lo, not use_memo,
-                                  (rel, plate_c, desired, raw, reasons, mask, target))
+                count = self.kernel.table(
+                    base, feet_ij, feet_xy, swing, dest, self.offsets, self.offsets_xy, valid,
+                    codes.codes, codes.lo, not use_memo,
+                    (rel, plate_c, desired, raw, reasons, mask, target))
             else:
+                desired[:] = np.nan
+                raw[:] = np.nan
                 kn.screen_kernel(feet_ij, swing, self.offsets, valid, codes.codes, codes.lo, rel,
                                  plate_c)
                 idx = kn.todo_indices(rel, plate_c, not use_memo)
                 if len(idx):
                     self._numpy_geometry(base, feet_xy, swing, dest, idx, rel, desired, raw)
-                kn.finish_kernel(rel, plate_c, raw, reasons, mask, target)
+                count = kn.finish_kernel(rel, plate_c, raw, reasons, mask, target)
             if use_memo:
                 self._store(key, rel, raw, ref)
-        return LandingTable(
-            swing=swing, mask=mask, reasons=reasons, targets_ij=feet_ij[swing] + self.offsets,
-            desired=desired, base_target=target,
-        )
+        return LandingTable(swing, mask, reasons, feet_ij[swing].copy(), self.offsets, desired,
+                            target, count)
 
     def _lookup(self, base: FloatArray, feet_ij: IntArray, swing: int, goal: FloatArray
                 ) -> tuple[FloatArray, FloatArray, bool, tuple | None, tuple | None]:
-        """Destination, swing foot (mm), whether the memo applies, its key and entry (or None)."""
+        """Destination, swing foot (mm), whether the memo applies, its key and entry (or None).
+
+        The compiled route gets all of it from one call (:func:`~.kernel.state_key`), the
+        numpy route from :meth:`destination` and :meth:`_memo_key`: the same numbers."""
+        use_memo = self._memo_allowed(base)
+        if self.kernel is not None:
+            dest, ref = np.empty(2), np.empty(2)
+            key = self.kernel_module.state_key(
+                base, goal, feet_ij, swing, self.basis, self._inv_basis, self.near_goal,
+                self.direction_bins, float(self.subdivisions), _FAR, _KEY_SCALE, _KEY_SHIFT, dest,
+                ref)
+            return dest, ref, use_memo, key, self.memo.get(key) if use_memo else None
         ref_ij = feet_ij[swing]
         dest, dest_key = self.destination(base, goal, ref_ij)
         ref = self.basis @ ref_ij
-        use_memo = self._memo_allowed(base)
         key = entry = None
         if use_memo:
             key = self._memo_key(base, ref, feet_ij, swing, dest_key)

@@ -44,7 +44,7 @@ class EpisodeMetrics:
     pybullet_rejections: int = 0
 
     def __post_init__(self) -> None:
-        self.deviations.append(self.deviation(self.start[None])[0])
+        self.deviations.append(0.0)  # the start is an end of the start-goal segment
         ax, ay = float(self.start[0]), float(self.start[1])
         ux, uy = float(self.goal[0]) - ax, float(self.goal[1]) - ay
         self._segment = (ax, ay, ux, uy, max(ux * ux + uy * uy, _EPS))
@@ -66,13 +66,21 @@ class EpisodeMetrics:
         return out
 
     def record_step(
-        self, stride: float, margin: float, trajectory: FloatArray, reward: float
+        self, stride: float, margin: float, trajectory: FloatArray, reward: float,
+        deviations: FloatArray | None = None,
     ) -> None:
-        """Add one valid step; ``trajectory`` (K, 2) starts at the previous base position."""
+        """Add one valid step; ``trajectory`` (K, 2) starts at the previous base position.
+
+        ``deviations`` (K - 1,): :meth:`deviation` of ``trajectory[1:]`` when the caller has
+        them already (the environment's compiled step computes them).
+        """
         self.steps += 1
         self.strides.append(stride)
         self.margins.append(margin)
-        self.deviations.extend(self._deviations(trajectory[1:].tolist()))
+        if deviations is None:
+            self.deviations.extend(self._deviations(trajectory[1:].tolist()))
+        else:
+            self.deviations.extend(deviations.tolist())
         self.episode_return += reward
 
     def record_invalid(self, reward: float) -> None:
@@ -81,20 +89,28 @@ class EpisodeMetrics:
         self.episode_return += reward
 
     def summary(self, success: bool, reason: str) -> dict[str, Any]:
-        """The episode's metrics as plain Python values."""
-        margins = np.asarray(self.margins)
+        """The episode's metrics as plain Python values.
+
+        Means by ``math.fsum`` over plain lists (exactly rounded sums): an episode has a few
+        dozen values, for which numpy's per-call overhead is most of the cost.
+        """
+        n, margins = self.steps, self.margins
+        stable = sum(1 for m in margins if m >= self.stability_threshold)
         return {
             "success": bool(success),
-            "steps": self.steps,
-            "mean_stride_length": float(np.mean(self.strides)) if self.strides else 0.0,
-            "stability_rate": (
-                float(np.mean(margins >= self.stability_threshold)) if margins.size else 0.0
-            ),
-            "mean_stability_margin": float(margins.mean()) if margins.size else 0.0,
+            "steps": n,
+            "mean_stride_length": _mean(self.strides),
+            "stability_rate": stable / len(margins) if margins else 0.0,
+            "mean_stability_margin": _mean(margins),
             "overall_return": float(self.episode_return),
-            "max_deviation": float(np.max(self.deviations)),
-            "mean_deviation": float(np.mean(self.deviations)),
+            "max_deviation": float(max(self.deviations)),
+            "mean_deviation": _mean(self.deviations),
             "invalid_actions": self.invalid_actions,
             "pybullet_rejections": self.pybullet_rejections,
             "termination_reason": reason,
         }
+
+
+def _mean(values: list[float]) -> float:
+    """Mean of a list (0.0 for an empty one), exactly rounded sum."""
+    return math.fsum(values) / len(values) if values else 0.0

@@ -50,20 +50,29 @@ def build_observation(
 ) -> NDArray[np.float32]:
     """The observation vector of one state (clipped into the space's distance bound).
 
-    Twelve numbers from five points: plain floats, since numpy's per-call overhead on arrays
-    this small costs more than the arithmetic (the environment builds one per step).
+    Sixteen numbers from five points: plain floats written in one assignment, since numpy's
+    per-call overhead on arrays this small costs more than the arithmetic (the environment
+    builds one per step).
     """
-    obs = np.zeros(MASK_START + mask.shape[0], dtype=np.float32)
+    obs = np.empty(MASK_START + mask.shape[0], dtype=np.float32)
     c, s = math.cos(yaw), math.sin(yaw)
     bx, by = float(base[0]), float(base[1])
+    (gx, gy), feet = goal.tolist(), feet_xy.tolist()
     head: list[float] = []
-    for x, y in [(float(goal[0]), float(goal[1])), *feet_xy.tolist()]:
+    for x, y in ((gx, gy), (c, s), *feet):
+        if len(head) == 2:  # the heading entries, (cos, sin) as they are
+            head += (x, y)
+            continue
         dx, dy = x - bx, y - by
         for v in ((c * dx + s * dy) / pitch, (-s * dx + c * dy) / pitch):
-            head.append(min(max(v, -distance_bound), distance_bound))
-    obs[GOAL_SLICE] = head[:2]
-    obs[YAW_SLICE] = (c, s)
-    obs[FEET_SLICE] = head[2:]
-    obs[SWING_ONEHOT.start + swing] = 1.0
-    obs[MASK_SLICE] = mask
+            # a comparison chain: builtin min/max calls cost more than the rest of the loop
+            if v > distance_bound:
+                v = distance_bound
+            elif v < -distance_bound:
+                v = -distance_bound
+            head.append(v)
+    head += (0.0, 0.0, 0.0, 0.0)
+    head[SWING_ONEHOT.start + swing] = 1.0
+    obs[:MASK_START] = head
+    obs[MASK_START:] = mask
     return obs

@@ -26,7 +26,7 @@ coefficients mean the same on every plate.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,15 +36,22 @@ from tubeclimb.config.task import RewardConfig
 FloatArray = NDArray[np.float64]
 
 
-@dataclass(frozen=True)
-class RewardTerms:
-    """The signed contributions of one step; ``total`` is what the agent receives."""
+class RewardTerms(NamedTuple):
+    """The signed contributions of one step; ``total`` is what the agent receives.
+
+    A named tuple (immutable, and built several times faster than a frozen dataclass: the
+    environment makes two per step)."""
 
     step: float = 0.0
     progress: float = 0.0
     centroid_base: float = 0.0
     centroid_line: float = 0.0
     terminal: float = 0.0
+
+    def with_terminal(self, terminal: float) -> RewardTerms:
+        """The same step terms with the episode's terminal term."""
+        return RewardTerms(self.step, self.progress, self.centroid_base, self.centroid_line,
+                           terminal)
 
     @property
     def total(self) -> float:

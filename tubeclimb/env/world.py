@@ -151,12 +151,15 @@ def _cached_world(task_json: str, base_dir: str) -> World:
         sampler=None,  # type: ignore[arg-type]  (set below: it needs world.plate_for)
     )
     feasible = oracle.feasibility.feasible
-    place = None
+    place = holes = None
     if oracle.kernel is not None:  # the start placement compiled, with the mask's helpers
         kernel, threshold = oracle.kernel, float(task.stability_threshold_mm)
 
         def place(feet_xy: np.ndarray, centred: np.ndarray, plate: Any) -> np.ndarray | None:
             return kernel.start_base(feet_xy, centred, threshold, feasible)
 
-    world.sampler = EpisodeSampler(task, plate, robot, feasible, world.plate_for, place)
+        def holes(feet_xy: np.ndarray, plate: Any) -> np.ndarray | None:
+            return kernel.nominal_holes(feet_xy, oracle.plate_codes(plate))
+
+    world.sampler = EpisodeSampler(task, plate, robot, feasible, world.plate_for, place, holes)
     return world

@@ -89,12 +89,21 @@ class Lattice:
 
     # ------------------------------------------------------------------ conversions
     def to_xy(self, ij: ArrayLike) -> NDArray[np.float64]:
-        """Hole centres (mm, shape (..., 2)) of lattice coordinates ``ij`` (..., 2)."""
-        return np.asarray(ij, dtype=np.float64) @ self._basis.T
+        """Hole centres (mm, shape (..., 2)) of lattice coordinates ``ij`` (..., 2).
+
+        Written elementwise, ``i a1 + j a2``, not as a matrix product: BLAS rounds a product
+        of one point and of many differently on the triangular basis, which gave the same hole
+        centres a last bit apart. Compiled code (``tubeclimb.env``) uses this same formula.
+        """
+        ij = np.asarray(ij, dtype=np.float64)
+        return ij[..., :1] * self.a1 + ij[..., 1:] * self.a2
 
     def to_frac(self, xy: ArrayLike) -> NDArray[np.float64]:
-        """Real-valued lattice coordinates of plate points ``xy`` (mm): the inverse of to_xy."""
-        return np.asarray(xy, dtype=np.float64) @ self._inverse.T
+        """Real-valued lattice coordinates of plate points ``xy`` (mm): the inverse of to_xy
+        (elementwise, like :meth:`to_xy`)."""
+        xy = np.asarray(xy, dtype=np.float64)
+        inv = self._inverse
+        return xy[..., :1] * inv[:, 0] + xy[..., 1:] * inv[:, 1]
 
     def nearest_ij(self, xy: ArrayLike) -> NDArray[np.int64]:
         """Exact nearest lattice point of each plate point ``xy`` (mm, (..., 2)).
