@@ -14,6 +14,7 @@ Writes runs/bench/env.json. Run with OMP_NUM_THREADS=1.
 from __future__ import annotations
 
 import os
+import random
 import statistics
 import sys
 import time
@@ -33,15 +34,16 @@ def run(env: TubeClimbEnv, steps: int, seed: int) -> tuple[float, int]:
     """Steps/s of ``steps`` random masked steps from episode seed ``seed``; and episodes.
 
     As in training, only the first reset is seeded; the action is uniform among the valid
-    ones (``integers`` into ``flatnonzero``: ``Generator.choice`` alone costs 10 us).
+    ones, drawn by a seeded ``random.Random`` (numpy's ``Generator.choice`` alone costs 10 us,
+    a tenth of a step: the harness should not weigh on what it measures).
     """
-    rng = np.random.default_rng(seed)
+    rng = random.Random(seed)
     env.reset(seed=seed)
     episodes = 0
     start = time.perf_counter()
     for _ in range(steps):
         valid = np.flatnonzero(env.action_masks())
-        _, _, term, trunc, _ = env.step(int(valid[rng.integers(len(valid))]))
+        _, _, term, trunc, _ = env.step(int(valid[rng.randrange(len(valid))]))
         if term or trunc:
             episodes += 1
             env.reset()

@@ -26,6 +26,7 @@ from tubeclimb.env.stepkernel import (
     PROGRESS,
     STRIDE,
     observation_into,
+    split_trajectory,
     step_geometry,
 )
 from tubeclimb.geometry import point_segment_distance, to_base, triangle_margin
@@ -68,9 +69,10 @@ def test_step_geometry_equals_reference_functions() -> None:
         nxt = (m["swing"] + 1) % 4
         before = m["feet"].copy()
         before[m["swing"]] = m["old"]
-        feet, traj, dev = step_geometry(
-            m["base"], m["goal"], m["fallback"], m["start"], before, m["swing"], m["new_ij"],
-            m["basis"], m["target"], m["offsets"], m["step"], out)
+        feet = before.copy()
+        traj, dev = split_trajectory(step_geometry(
+            m["base"], m["goal"], m["fallback"], m["start"], feet, m["swing"], m["new_ij"],
+            m["basis"], m["target"], m["offsets"], m["step"], out))
         np.testing.assert_array_equal(feet, m["feet"])
         u = motion_direction(m["base"], m["goal"], m["fallback"])
         move = m["feet"][m["swing"]] - m["old"]

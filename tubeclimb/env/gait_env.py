@@ -37,7 +37,12 @@ from tubeclimb.env.masks import LandingTable, Reason
 from tubeclimb.env.metrics import EpisodeMetrics
 from tubeclimb.env.observation import observation_space
 from tubeclimb.env.reward import RewardTerms, step_reward
-from tubeclimb.env.stepkernel import N_NUMBERS, observation_into, step_geometry
+from tubeclimb.env.stepkernel import (
+    N_NUMBERS,
+    observation_into,
+    split_trajectory,
+    step_geometry,
+)
 from tubeclimb.env.termination import OscillationMonitor
 from tubeclimb.env.world import World, build_world
 
@@ -208,11 +213,12 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         new_ij = table.target_ij(a)
         target = table.base_target[a].copy()
         numbers = self._numbers
-        feet_new, trajectory, deviations = step_geometry(
-            self._base, self._goal, self._line_dir, self._start, self._feet_xy, k, new_ij,
+        feet_new = self._feet_xy.copy()  # updated for the move below
+        trajectory, deviations = split_trajectory(step_geometry(
+            self._base, self._goal, self._line_dir, self._start, feet_new, k, new_ij,
             self.oracle.basis, target, self._leg_offsets[k], self.world.planner.trajectory_step,
             numbers,
-        )
+        ))
         progress, d_max, margin, l_cb, l_cl, dist, stride = numbers.tolist()
         info: dict[str, Any] = {}
         if task.verify_with_pybullet:

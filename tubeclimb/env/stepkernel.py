@@ -37,22 +37,24 @@ def step_geometry(
     base: FloatArray, goal: FloatArray, fallback: FloatArray, start: FloatArray,
     feet_xy: FloatArray, swing: int, new_ij: IntArray, basis: FloatArray, target: FloatArray,
     leg_offsets: FloatArray, trajectory_step: float, out: FloatArray,
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The numbers of one valid move, into ``out`` (:data:`N_NUMBERS`); the feet after it
-    (4, 2); the base trajectory (K, 2) and each new sample's deviation (K - 1,) from the
-    start-goal segment.
+) -> FloatArray:
+    """The numbers of one valid move into ``out`` (:data:`N_NUMBERS`), the swing foot's new
+    centre into ``feet_xy``, and the base trajectory (K + 1, 2) followed by each new sample's
+    deviation from the start-goal segment (K, in column 0 of K more rows): one array, since
+    numba makes every array it returns at some cost.
 
-    ``base``: the base before the move; ``feet_xy`` (4, 2): the feet before it; the ``swing``
-    foot goes to hole ``new_ij``, whose centre is ``Lattice.to_xy``'s formula with the lattice
-    ``basis`` (columns a1, a2); its support triangle for the next swing is the other three
-    feet; ``target``: the base after the motion; ``leg_offsets`` (K, 2): the swing leg's valid
-    offsets (for ``d_max``); ``fallback``: the unit direction used when the base sits on the
-    goal.
+    ``base``: the base before the move; ``feet_xy`` (4, 2): the feet before it, updated in
+    place; the ``swing`` foot goes to hole ``new_ij``, whose centre is ``Lattice.to_xy``'s
+    formula with the lattice ``basis`` (columns a1, a2); its support triangle for the next
+    swing is the other three feet; ``target``: the base after the motion; ``leg_offsets``
+    (K, 2): the swing leg's valid offsets (for ``d_max``); ``fallback``: the unit direction
+    used when the base sits on the goal.
     """
-    feet_new = feet_xy.copy()
+    ox, oy = feet_xy[swing, 0], feet_xy[swing, 1]
     i, j = np.float64(new_ij[0]), np.float64(new_ij[1])
-    feet_new[swing, 0] = i * basis[0, 0] + j * basis[0, 1]
-    feet_new[swing, 1] = i * basis[1, 0] + j * basis[1, 1]
+    feet_xy[swing, 0] = i * basis[0, 0] + j * basis[0, 1]
+    feet_xy[swing, 1] = i * basis[1, 0] + j * basis[1, 1]
+    feet_new = feet_xy
     next_swing = (swing + 1) % 4
     # motion_direction: from the base (before the move) to the goal
     dx, dy = goal[0] - base[0], goal[1] - base[1]
@@ -62,7 +64,6 @@ def step_geometry(
     else:
         ux, uy = dx / norm, dy / norm
     nx, ny = feet_new[swing, 0], feet_new[swing, 1]
-    ox, oy = feet_xy[swing, 0], feet_xy[swing, 1]
     out[PROGRESS] = (nx - ox) * ux + (ny - oy) * uy
     # max_progress_of: the largest displacement along u among the leg's offsets
     best = -np.inf
@@ -98,21 +99,27 @@ def step_geometry(
     # segment_samples: the straight trajectory, first sample the base, last the target
     sx, sy = tx - base[0], ty - base[1]
     n = max(1, math.ceil(math.sqrt(sx * sx + sy * sy) / trajectory_step - 1e-12))
-    trajectory = np.empty((n + 1, 2))
+    both = np.empty((2 * n + 1, 2))
     for i in range(n + 1):
         t = i / n
-        trajectory[i, 0] = base[0] + t * sx
-        trajectory[i, 1] = base[1] + t * sy
-    trajectory[n, 0], trajectory[n, 1] = tx, ty
+        both[i, 0] = base[0] + t * sx
+        both[i, 1] = base[1] + t * sy
+    both[n, 0], both[n, 1] = tx, ty
     # EpisodeMetrics._deviations of the new samples: distance to the start-goal segment
     den = max(lx * lx + ly * ly, 1e-12)
-    deviations = np.empty(n)
     for i in range(1, n + 1):
-        px, py = trajectory[i, 0] - ax, trajectory[i, 1] - ay
+        px, py = both[i, 0] - ax, both[i, 1] - ay
         t = min(max((px * lx + py * ly) / den, 0.0), 1.0)
         ex, ey = px - t * lx, py - t * ly
-        deviations[i - 1] = math.sqrt(ex * ex + ey * ey)
-    return feet_new, trajectory, deviations
+        both[n + i, 0] = math.sqrt(ex * ex + ey * ey)
+        both[n + i, 1] = 0.0
+    return both
+
+
+def split_trajectory(both: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """:func:`step_geometry`'s array as (trajectory (K + 1, 2), deviations (K,)) views."""
+    n = both.shape[0] // 2
+    return both[: n + 1], both[n + 1 :, 0]
 
 
 @numba.njit(cache=True)
