@@ -8,6 +8,7 @@ double_q: true
 use_masking: false
 per_leg: true              # the paper's four networks, routed by the swing-leg one-hot
 share_trunk: false
+leg_batches: true          # each gradient step: the leg that just moved, on its own transitions
 # Algorithm 2's hyperparameters (paper names; mapping to SB3 in tubeclimb/config/agent.py).
 # The paper does not publish its values: these are ours, chosen on the default task.
 learning_rate: 5.0e-4       # lr, Adam

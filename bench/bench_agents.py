@@ -51,7 +51,8 @@ SUCCESS_TARGET = 0.95
 
 
 class ReplayedEnv(gym.Env):
-    """Plays recorded (obs, reward, terminated, mask) tuples in order, ignoring the action."""
+    """Plays recorded transitions in order, ignoring the action: each step returns the recorded
+    next state (the terminal one at an episode end, as the task does), reward, end and mask."""
 
     def __init__(self, record: dict[str, np.ndarray], spaces: tuple[gym.Space, gym.Space]) -> None:
         self.observation_space, self.action_space = spaces
@@ -63,10 +64,10 @@ class ReplayedEnv(gym.Env):
         return self.record["obs"][self.i], {"action_mask": self.record["mask"][self.i]}
 
     def step(self, action: Any) -> tuple:
-        self.i = (self.i + 1) % len(self.record["obs"])
-        done = bool(self.record["done"][self.i])
-        info = {"action_mask": self.record["mask"][self.i]}
-        return self.record["obs"][self.i], float(self.record["reward"][self.i]), done, False, info
+        i, rec = self.i, self.record
+        self.i = (i + 1) % len(rec["obs"])
+        info = {"action_mask": rec["next_mask"][i]}
+        return rec["next_obs"][i], float(rec["reward"][i]), bool(rec["done"][i]), False, info
 
     def action_masks(self) -> np.ndarray:
         return self.record["mask"][self.i]
@@ -77,13 +78,16 @@ def record_task(n: int) -> tuple[dict[str, np.ndarray], tuple[gym.Space, gym.Spa
     env = TubeClimbEnv()
     rng = np.random.default_rng(0)
     obs, info = env.reset(seed=0)
-    rows: dict[str, list[Any]] = {"obs": [], "reward": [], "done": [], "mask": []}
+    keys = ("obs", "mask", "next_obs", "next_mask", "reward", "done")
+    rows: dict[str, list[Any]] = {key: [] for key in keys}
     for _ in range(n):
         rows["obs"].append(obs)
         rows["mask"].append(info["action_mask"])
         obs, reward, terminated, truncated, info = env.step(
             rng.choice(np.flatnonzero(info["action_mask"]))
         )
+        rows["next_obs"].append(obs)
+        rows["next_mask"].append(info["action_mask"])
         rows["reward"].append(reward)
         rows["done"].append(terminated or truncated)
         if terminated or truncated:

@@ -50,7 +50,8 @@ def test_same_seed_same_parameters_other_seed_differs() -> None:
 
 
 def test_save_load_restores_flags_and_predictions(tmp_path: Path) -> None:
-    flags = {"dueling": False, "double_q": True, "use_masking": True, "share_trunk": True}
+    flags = {"dueling": False, "double_q": True, "use_masking": True, "share_trunk": True,
+             "leg_batches": False}
     model = MD3QN(
         "MlpPolicy", ToyMaskedEnv(), exploration_decay=0.99, swing_slice=(12, 16), **SMALL, **flags
     )
@@ -63,6 +64,7 @@ def test_save_load_restores_flags_and_predictions(tmp_path: Path) -> None:
         "use_masking",
         "per_leg",
         "share_trunk",
+        "leg_batches",
         "swing_slice",
         "exploration_decay",
     ):

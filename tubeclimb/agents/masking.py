@@ -24,8 +24,18 @@ def masked_argmax(q_values: th.Tensor, masks: th.Tensor | None) -> th.Tensor:
     """
     if masks is None:
         return q_values.argmax(dim=1)
-    masked = q_values.masked_fill(~masks, -th.inf)
+    masked = th.where(masks, q_values, -th.inf)
     return th.where(masks.any(dim=1), masked.argmax(dim=1), q_values.argmax(dim=1))
+
+
+def masked_argmax_from_host(q_values: th.Tensor, masks: NDArray[np.bool_]) -> th.Tensor:
+    """:func:`masked_argmax` for masks (B, N) held in host memory (acting): the same choice,
+    with the any-valid test done on the host, so the common case is two torch ops, not five."""
+    valid = masks.any(axis=1)
+    choice = th.where(th.as_tensor(masks, device=q_values.device), q_values, -th.inf).argmax(1)
+    if valid.all():
+        return choice
+    return th.where(th.as_tensor(valid, device=q_values.device), choice, q_values.argmax(dim=1))
 
 
 def target_argmax(q_values: th.Tensor, masks: th.Tensor) -> th.Tensor:
@@ -36,7 +46,7 @@ def target_argmax(q_values: th.Tensor, masks: th.Tensor) -> th.Tensor:
     the row (the all ``-inf`` row's argmax), whose Q-value is finite. Two kernels fewer than
     :func:`masked_argmax`, once per gradient step.
     """
-    return q_values.masked_fill(~masks, -th.inf).argmax(dim=1, keepdim=True)
+    return th.where(masks, q_values, -th.inf).argmax(dim=1, keepdim=True)
 
 
 def has_valid_action(masks: th.Tensor) -> th.Tensor:

@@ -15,6 +15,13 @@ What changes against ``DQN`` and where:
   (among valid ones when masking) and the target network values it; a next state without any
   valid action is worth 0, never ``-inf``/NaN;
 - storage: with ``use_masking`` a :class:`MaskableReplayBuffer` keeps the next-state masks;
+- per-leg training (``per_leg`` with ``leg_batches``, the default): the paper's four networks
+  are trained as four separate networks. Algorithm 2 takes a gradient step after every foot
+  move; here each step trains the network of the leg that just moved, on a batch of that
+  leg's own transitions (:class:`LegReplayBuffer`), and the other three get no gradient, so
+  they do not move (not even by Adam momentum). Each network sees a quarter of the gradient
+  steps, with full batches. ``leg_batches=False`` trains on mixed batches instead, each row
+  through its own leg's network;
 - soft target updates: as in SB3, ``_on_step`` runs ``target <- tau * online + (1 - tau) *
   target`` every ``target_update_interval`` environment steps (here in two multi-tensor calls
   instead of two per tensor, same arithmetic). That is Algorithm 2's "if t mod freq = 0: update
@@ -42,10 +49,13 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import polyak_update
 from torch.nn import functional as F
 
-from tubeclimb.agents.buffers import MaskableReplayBuffer
+from tubeclimb.agents.buffers import LegReplayBuffer, MaskableReplayBuffer
 from tubeclimb.agents.masking import has_valid_action, sample_valid_action, target_argmax
-from tubeclimb.agents.networks import LegGroups
-from tubeclimb.agents.policies import DEFAULT_SWING_SLICE, MaskedQNetwork, MD3QNPolicy
+from tubeclimb.agents.policies import (
+    DEFAULT_SWING_SLICE,
+    MaskedQNetwork,
+    MD3QNPolicy,
+)
 from tubeclimb.agents.variants import variant_name
 
 SelfMD3QN = TypeVar("SelfMD3QN", bound="MD3QN")
@@ -60,6 +70,10 @@ class MD3QN(DQN):
         acting, ``info["action_mask"]`` stored for targets).
     :param per_leg: one network per leg, routed by the swing-leg one-hot (the paper's four).
     :param share_trunk: with ``per_leg``, shared hidden layers and per-leg output layers.
+    :param leg_batches: with ``per_leg``, each gradient step trains the network of the leg that
+        just moved, on a batch of that leg's own transitions (Algorithm 2 updates per foot; the
+        other networks get no gradient and do not move). False: mixed batches, every row
+        through its own leg's network.
     :param swing_slice: ``(start, stop)`` of the swing-leg one-hot in the observation.
     :param exploration_decay: multiplicative epsilon decay rate (paper); None keeps SB3's
         linear ``exploration_fraction`` schedule.
@@ -105,6 +119,7 @@ class MD3QN(DQN):
         use_masking: bool = True,
         per_leg: bool = True,
         share_trunk: bool = False,
+        leg_batches: bool = True,
         swing_slice: tuple[int, int] = DEFAULT_SWING_SLICE,
         exploration_decay: float | None = None,
         exploration_decay_unit: Literal["step", "episode"] = "step",
@@ -156,11 +171,17 @@ class MD3QN(DQN):
         self.use_masking = use_masking
         self.per_leg = per_leg
         self.share_trunk = share_trunk
+        self.leg_batches = leg_batches
         self.swing_slice = head["swing_slice"]
         self.exploration_decay = exploration_decay
         self.exploration_decay_unit = exploration_decay_unit
         if _init_setup_model:
             self._setup_model()
+
+    @property
+    def trains_per_leg(self) -> bool:
+        """Whether gradient steps sample one leg's transitions (``per_leg`` and ``leg_batches``)."""
+        return self.per_leg and self.leg_batches
 
     @property
     def variant_name(self) -> str:
@@ -181,6 +202,15 @@ class MD3QN(DQN):
                 raise ValueError(
                     "use_masking needs a MaskableReplayBuffer (it stores next-state masks)"
                 )
+        if self.trains_per_leg:
+            if self.replay_buffer_class is None:
+                if self.n_steps > 1:
+                    raise ValueError("leg_batches supports 1-step returns only (n_steps=1)")
+                self.replay_buffer_class = LegReplayBuffer
+            elif not issubclass(self.replay_buffer_class, LegReplayBuffer):
+                raise ValueError("leg_batches needs a LegReplayBuffer (it samples one leg)")
+            self.replay_buffer_kwargs = {**self.replay_buffer_kwargs,
+                                         "swing_slice": self.swing_slice}
         super()._setup_model()
         # Loading copies weights into these same tensors, so the lists stay valid.
         self._online_parameters = list(self.q_net.parameters())
@@ -270,24 +300,39 @@ class MD3QN(DQN):
 
         Double: the online network's (masked) argmax, valued by the target network; else the
         target network's own (masked) max. Next states without a valid action are worth 0.
-        With per-leg networks, the online and target networks share one grouping of the rows.
+        With per-leg networks, the online and target networks route the rows once, together.
         """
-        groups = _shared_groups(self.q_net_target, self.q_net if self.double_q else None)
-        routed = None if groups is None else groups(next_observations)
-        target_q = _q_values(self.q_net_target, next_observations, routed)
-        chooser = _q_values(self.q_net, next_observations, routed) if self.double_q else target_q
-        if not self.use_masking or next_action_masks is None:
-            return target_q.gather(1, chooser.argmax(dim=1, keepdim=True))
-        values = target_q.gather(1, target_argmax(chooser, next_action_masks))
-        return values * has_valid_action(next_action_masks)
+        target, online = self.q_net_target, self.q_net if self.double_q else None
+        masks = next_action_masks if self.use_masking else None
+        if not isinstance(target, MaskedQNetwork) or not isinstance(
+            online, MaskedQNetwork | None
+        ):  # stand-in networks (tests): plain calls
+            target_q = target(next_observations)
+            chooser = target_q if online is None else online(next_observations)
+            return _bootstrap(target_q, chooser, masks, lambda q, a: q.gather(1, a))
+        legs = target.swing_legs_on_host(next_observations)
+        target_raw = target.raw(next_observations, legs)
+        if online is None:
+            chooser = target.q_net.aggregate(target_raw)
+        else:
+            chooser = online(next_observations, legs)
+        return _bootstrap(target_raw, chooser, masks, target.q_net.aggregate_at)
+
+    def current_q_values(self, observations: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """Online Q-values (B, 1) of the stored actions, the ones the loss regresses."""
+        if isinstance(self.q_net, MaskedQNetwork):
+            return self.q_net.action_values(observations, actions)
+        return th.gather(self.q_net(observations), dim=1, index=actions)
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
-        """SB3's DQN update with :meth:`next_state_values` as the bootstrap."""
+        """SB3's DQN update with :meth:`next_state_values` as the bootstrap and
+        :meth:`current_q_values` as the regressed side; SB3's gradient clipping, without its
+        multiply-by-one."""
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
         losses = []
         for _ in range(gradient_steps):
-            replay_data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            replay_data = self._sample_batch(batch_size)
             # For n-step replay, the discount is gamma**n (smaller after an early termination).
             discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
             next_masks = getattr(replay_data, "next_action_masks", None)
@@ -296,17 +341,28 @@ class MD3QN(DQN):
                 target_q_values = (
                     replay_data.rewards + (1 - replay_data.dones) * discounts * next_q_values
                 )
-            current_q_values = self.q_net(replay_data.observations)
-            current_q_values = th.gather(current_q_values, dim=1, index=replay_data.actions.long())
+            current_q_values = self.current_q_values(
+                replay_data.observations, replay_data.actions.long()
+            )
             loss = F.smooth_l1_loss(current_q_values, target_q_values)
             losses.append(loss.item())
             self.policy.optimizer.zero_grad()
             loss.backward()
-            th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+            clip_grad_norm_(self._online_parameters, self.max_grad_norm)
             self.policy.optimizer.step()
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/loss", np.mean(losses))
+
+    def _sample_batch(self, batch_size: int) -> Any:
+        """SB3's uniform sample; with :attr:`trains_per_leg`, a batch of the transitions of the
+        leg stored last (environments take turns when there are several)."""
+        buffer = self.replay_buffer
+        if not self.trains_per_leg:
+            return buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+        assert isinstance(buffer, LegReplayBuffer)
+        leg = buffer.last_leg(self._n_updates % self.n_envs)
+        return buffer.sample(batch_size, env=self._vec_normalize_env, leg=leg)
 
     def learn(  # type: ignore[override]
         self: SelfMD3QN,
@@ -338,20 +394,31 @@ def soft_update(online: list[th.Tensor], target: list[th.Tensor], tau: float) ->
         th._foreach_add_(target, online, alpha=tau)
 
 
-def _shared_groups(
-    target: th.nn.Module, online: th.nn.Module | None
-) -> Callable[[th.Tensor], LegGroups | None] | None:
-    """``route`` of the networks' common grouping when every network involved is a
-    :class:`MaskedQNetwork` (None otherwise: each network then groups for itself)."""
-    nets = [target] if online is None else [target, online]
-    if all(isinstance(net, MaskedQNetwork) for net in nets):
-        assert isinstance(target, MaskedQNetwork)
-        return target.route
-    return None
+def clip_grad_norm_(parameters: list[th.Tensor], max_norm: float) -> th.Tensor:
+    """``torch.nn.utils.clip_grad_norm_`` (same total norm, same scaling), without its
+    multiplication of every gradient by exactly 1 when the norm is within bounds: torch does it
+    to spare accelerators a host sync; on the CPU it is a pass over four networks' gradients."""
+    grads = [p.grad for p in parameters if p.grad is not None]
+    if not grads:
+        return th.tensor(0.0)
+    total_norm = th.nn.utils.get_total_norm(grads, 2.0)
+    # torch scales by clamp(max_norm / (total + 1e-6), max=1): skip only when that is exactly 1.
+    if not bool(max_norm / (total_norm + 1e-6) >= 1.0):
+        th.nn.utils.clip_grads_with_norm_(parameters, max_norm, total_norm)
+    return total_norm
 
 
-def _q_values(net: th.nn.Module, obs: th.Tensor, groups: LegGroups | None) -> th.Tensor:
-    return net(obs) if groups is None else net(obs, groups)
+def _bootstrap(
+    target_out: th.Tensor,
+    chooser: th.Tensor,
+    masks: th.Tensor | None,
+    value_of: Callable[[th.Tensor, th.Tensor], th.Tensor],
+) -> th.Tensor:
+    """``value_of(target_out, a)`` (B, 1) at the chooser's greedy (masked) action ``a``; 0 at
+    next states without a valid action."""
+    if masks is None:
+        return value_of(target_out, chooser.argmax(dim=1, keepdim=True))
+    return value_of(target_out, target_argmax(chooser, masks)) * has_valid_action(masks)
 
 
 def _batch_size(observation: np.ndarray | dict[str, np.ndarray]) -> int:

@@ -21,14 +21,15 @@ from typing import Any
 import numpy as np
 import torch as th
 from gymnasium import spaces
+from numpy.typing import NDArray
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from stable_baselines3.dqn.policies import DQNPolicy, QNetwork
 from torch import nn
 
-from tubeclimb.agents.masking import as_mask_tensor, masked_argmax
-from tubeclimb.agents.networks import LegGroups, LegQHead
+from tubeclimb.agents.masking import as_mask_tensor, masked_argmax, masked_argmax_from_host
+from tubeclimb.agents.networks import LegQHead
 
 #: Where the swing-leg one-hot sits in TubeClimb observations (``tubeclimb.env.SWING_ONEHOT``).
 DEFAULT_SWING_SLICE = (12, 16)
@@ -94,22 +95,34 @@ class MaskedQNetwork(QNetwork):
         start, stop = self.swing_slice
         return obs[:, start:stop].argmax(dim=1)
 
-    def route(self, obs: th.Tensor) -> LegGroups | None:
-        """The per-leg grouping of a batch of observations, to share between networks that see
-        the same rows (None with a single network: nothing to group)."""
+    def swing_legs_on_host(self, obs: th.Tensor) -> NDArray[np.int64] | None:
+        """:meth:`swing_leg` as a host array, what :class:`LegQHead` routes on (None with a
+        single network: nothing to route)."""
         if not self.per_leg:
             return None
-        return LegGroups(self.swing_leg(obs), N_LEGS)
+        start, stop = self.swing_slice
+        return obs[:, start:stop].detach().cpu().numpy().argmax(axis=1)
 
-    def forward(self, obs: PyTorchObs, groups: LegGroups | None = None) -> th.Tensor:
+    def forward(self, obs: PyTorchObs, legs: NDArray[np.int64] | None = None) -> th.Tensor:
         """Q-values (B, N); invalid actions are not masked here (only in the argmax).
 
-        ``groups``: :meth:`route` of these same observations, when already computed.
+        ``legs``: :meth:`swing_legs_on_host` of these same observations, when already known.
         """
+        return self.q_net.aggregate(self.raw(obs, legs))
+
+    def raw(self, obs: PyTorchObs, legs: NDArray[np.int64] | None = None) -> th.Tensor:
+        """The head's outputs (B, n_out) before the dueling aggregation (see :class:`LegQHead`)."""
         features = self.extract_features(obs, self.features_extractor)
-        if not self.per_leg or groups is not None:
-            return self.q_net(features, None, groups)
-        return self.q_net(features, self.swing_leg(obs))  # type: ignore[arg-type]
+        if legs is None:
+            assert isinstance(obs, th.Tensor)
+            legs = self.swing_legs_on_host(obs)
+        return self.q_net.raw(features, legs)
+
+    def action_values(
+        self, obs: PyTorchObs, actions: th.Tensor, legs: NDArray[np.int64] | None = None
+    ) -> th.Tensor:
+        """``self(obs).gather(1, actions)`` (B, 1), the same floats without the (B, N) table."""
+        return self.q_net.aggregate_at(self.raw(obs, legs), actions)
 
     def _predict(  # type: ignore[override]
         self,
@@ -118,9 +131,12 @@ class MaskedQNetwork(QNetwork):
         action_masks: np.ndarray | th.Tensor | None = None,
     ) -> th.Tensor:
         q_values = self(observation)
-        masks = None
-        if action_masks is not None:
-            masks = as_mask_tensor(action_masks, q_values.shape[1], q_values.device)
+        if action_masks is None:
+            return q_values.argmax(dim=1)
+        if isinstance(action_masks, np.ndarray):
+            rows = action_masks.astype(bool, copy=False).reshape(-1, q_values.shape[1])
+            return masked_argmax_from_host(q_values, rows)
+        masks = as_mask_tensor(action_masks, q_values.shape[1], q_values.device)
         return masked_argmax(q_values, masks).reshape(-1)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
@@ -222,6 +238,15 @@ class MD3QNPolicy(DQNPolicy):
         if not vectorized_env:
             actions_np = actions_np.squeeze(axis=0)
         return actions_np, state
+
+    @property
+    def device(self) -> th.device:
+        """SB3's ``BaseModel.device`` (the device of the parameters) without walking the
+        parameter generator: read every acting step by ``obs_to_tensor``."""
+        q_net = self._modules.get("q_net")
+        if not isinstance(q_net, MaskedQNetwork):  # while the networks are being built
+            return super().device
+        return next(q_net.q_net.parameters()).device
 
     def set_training_mode(self, mode: bool) -> None:
         """DQNPolicy's (train/eval mode of the online network), without ``nn.Module.train``'s

@@ -113,6 +113,11 @@ class DQNFamilyConfig(CommonAgentConfig):
     share_trunk: bool = Field(
         False, description="With per_leg: shared hidden layers, per-leg output layers."
     )
+    leg_batches: bool = Field(
+        True,
+        description="With per_leg: each gradient step trains the leg that just moved, on a "
+        "batch of that leg's transitions (false: mixed batches).",
+    )
     learning_rate: float = Field(gt=0.0, description="Adam learning rate (paper: lr).")
     batch_size: int = Field(gt=0, description="Minibatch size (paper: bs).")
     discount: float = Field(gt=0.0, le=1.0, description="Discount factor gamma.")
