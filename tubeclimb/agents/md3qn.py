@@ -318,10 +318,16 @@ class MD3QN(DQN):
             chooser = online(next_observations, legs)
         return _bootstrap(target_raw, chooser, masks, target.q_net.aggregate_at)
 
-    def current_q_values(self, observations: th.Tensor, actions: th.Tensor) -> th.Tensor:
-        """Online Q-values (B, 1) of the stored actions, the ones the loss regresses."""
+    def current_q_values(
+        self, observations: th.Tensor, actions: th.Tensor, leg: int | None = None
+    ) -> th.Tensor:
+        """Online Q-values (B, 1) of the stored actions, the ones the loss regresses.
+
+        ``leg``: the swing leg of every row, when the batch is one leg's (read from the
+        observations otherwise)."""
         if isinstance(self.q_net, MaskedQNetwork):
-            return self.q_net.action_values(observations, actions)
+            legs = None if leg is None else np.full(observations.shape[0], leg)
+            return self.q_net.action_values(observations, actions, legs)
         return th.gather(self.q_net(observations), dim=1, index=actions)
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
@@ -332,7 +338,7 @@ class MD3QN(DQN):
         self._update_learning_rate(self.policy.optimizer)
         losses = []
         for _ in range(gradient_steps):
-            replay_data = self._sample_batch(batch_size)
+            replay_data, leg = self._sample_batch(batch_size)
             # For n-step replay, the discount is gamma**n (smaller after an early termination).
             discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
             next_masks = getattr(replay_data, "next_action_masks", None)
@@ -342,7 +348,7 @@ class MD3QN(DQN):
                     replay_data.rewards + (1 - replay_data.dones) * discounts * next_q_values
                 )
             current_q_values = self.current_q_values(
-                replay_data.observations, replay_data.actions.long()
+                replay_data.observations, replay_data.actions.long(), leg
             )
             loss = F.smooth_l1_loss(current_q_values, target_q_values)
             losses.append(loss.item())
@@ -354,15 +360,16 @@ class MD3QN(DQN):
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/loss", np.mean(losses))
 
-    def _sample_batch(self, batch_size: int) -> Any:
-        """SB3's uniform sample; with :attr:`trains_per_leg`, a batch of the transitions of the
-        leg stored last (environments take turns when there are several)."""
+    def _sample_batch(self, batch_size: int) -> tuple[Any, int | None]:
+        """SB3's uniform sample, and None; with :attr:`trains_per_leg`, a batch of the
+        transitions of the leg stored last (environments take turns when there are several),
+        and that leg."""
         buffer = self.replay_buffer
         if not self.trains_per_leg:
-            return buffer.sample(batch_size, env=self._vec_normalize_env)  # type: ignore[union-attr]
+            return buffer.sample(batch_size, env=self._vec_normalize_env), None  # type: ignore[union-attr]
         assert isinstance(buffer, LegReplayBuffer)
         leg = buffer.last_leg(self._n_updates % self.n_envs)
-        return buffer.sample(batch_size, env=self._vec_normalize_env, leg=leg)
+        return buffer.sample(batch_size, env=self._vec_normalize_env, leg=leg), leg
 
     def learn(  # type: ignore[override]
         self: SelfMD3QN,

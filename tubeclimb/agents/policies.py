@@ -257,7 +257,9 @@ class MD3QNPolicy(DQNPolicy):
         if self._online_modules is None:
             self._online_modules = list(self.q_net.modules())
         for module in self._online_modules:
-            module.training = mode
+            # What ``module.training = mode`` stores, without ``nn.Module.__setattr__``'s
+            # parameter / buffer / submodule checks (a bool is none of them).
+            module.__dict__["training"] = mode
         self.training = mode
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
