@@ -29,7 +29,7 @@ train_freq: 1
 gradient_steps: 1
 max_grad_norm: 10.0
 # Run settings
-total_timesteps: 80000       # about 10 minutes on 2 cores (120-160 steps/s while training)
+total_timesteps: 80000       # about 8 minutes on 2 cores (about 170 steps/s while training)
 n_envs: 1
 net_arch: [64, 64]          # two hidden layers of 64, linear output of N Q-values
 activation: relu

@@ -3,10 +3,16 @@
 - :class:`MD3QN`: the algorithm (SB3 ``DQN`` subclass; flags select DQN, Double DQN,
   Dueling DQN, D3QN, MD3QN).
 - :class:`MD3QNPolicy` / :class:`MaskedQNetwork`: dueling, per-leg Q-networks, masked argmax.
-- :class:`MaskableReplayBuffer`: replay memory that keeps next-state action masks.
+- :class:`LegReplayBuffer`: replay memory that samples one swing leg's transitions (the
+  per-leg training of the paper's four networks); :class:`MaskableReplayBuffer` adds the
+  next-state action masks.
 """
 
-from tubeclimb.agents.buffers import MaskableReplayBuffer, MaskableReplayBufferSamples
+from tubeclimb.agents.buffers import (
+    LegReplayBuffer,
+    MaskableReplayBuffer,
+    MaskableReplayBufferSamples,
+)
 from tubeclimb.agents.md3qn import MD3QN
 from tubeclimb.agents.policies import MaskedQNetwork, MD3QNPolicy
 from tubeclimb.agents.variants import VARIANTS, variant_name
@@ -14,6 +20,7 @@ from tubeclimb.agents.variants import VARIANTS, variant_name
 __all__ = [
     "MD3QN",
     "VARIANTS",
+    "LegReplayBuffer",
     "MD3QNPolicy",
     "MaskableReplayBuffer",
     "MaskableReplayBufferSamples",
