@@ -67,10 +67,14 @@ class LegReplayBuffer(ReplayBuffer):
         done: np.ndarray,
         infos: list[dict[str, Any]],
     ) -> None:
-        if self.swing_slice is not None:  # written before super().add, which advances self.pos
+        self._store_extras(obs, infos)  # before super().add, which advances self.pos
+        super().add(obs, next_obs, action, reward, done, infos)
+
+    def _store_extras(self, obs: np.ndarray, infos: list[dict[str, Any]]) -> None:
+        """What this buffer keeps beside SB3's arrays, at row ``self.pos``: the legs."""
+        if self.swing_slice is not None:
             start, stop = self.swing_slice
             self.legs[self.pos] = np.asarray(obs).reshape(self.n_envs, -1)[:, start:stop].argmax(1)
-        super().add(obs, next_obs, action, reward, done, infos)
 
     def last_leg(self, env_index: int = 0) -> int:
         """The swing leg of the transition stored last by environment ``env_index``."""
@@ -164,41 +168,20 @@ class MaskableReplayBuffer(LegReplayBuffer):
         buffer_size: int,
         observation_space: spaces.Space,
         action_space: spaces.Space,
-        device: th.device | str = "auto",
-        n_envs: int = 1,
-        optimize_memory_usage: bool = False,
-        handle_timeout_termination: bool = True,
-        swing_slice: tuple[int, int] | None = None,
+        **kwargs: Any,
     ) -> None:
+        """:class:`LegReplayBuffer`'s arguments (``device``, ``n_envs``, ``swing_slice``...)."""
         if not isinstance(action_space, spaces.Discrete):
             raise ValueError("MaskableReplayBuffer needs a Discrete action space")
-        super().__init__(
-            buffer_size,
-            observation_space,
-            action_space,
-            device=device,
-            n_envs=n_envs,
-            optimize_memory_usage=optimize_memory_usage,
-            handle_timeout_termination=handle_timeout_termination,
-            swing_slice=swing_slice,
-        )
+        super().__init__(buffer_size, observation_space, action_space, **kwargs)
         self.n_actions = int(action_space.n)
         self.next_action_masks = np.ones(
             (self.buffer_size, self.n_envs, self.n_actions), dtype=bool
         )
 
-    def add(
-        self,
-        obs: np.ndarray,
-        next_obs: np.ndarray,
-        action: np.ndarray,
-        reward: np.ndarray,
-        done: np.ndarray,
-        infos: list[dict[str, Any]],
-    ) -> None:
-        # Written before super().add, which advances self.pos.
+    def _store_extras(self, obs: np.ndarray, infos: list[dict[str, Any]]) -> None:
+        super()._store_extras(obs, infos)
         self.next_action_masks[self.pos] = self.masks_from_infos(infos)
-        super().add(obs, next_obs, action, reward, done, infos)
 
     def masks_from_infos(self, infos: list[dict[str, Any]]) -> np.ndarray:
         """(n_envs, N) bool from ``info["action_mask"]``; missing is an error, never all-True."""

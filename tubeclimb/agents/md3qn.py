@@ -194,27 +194,24 @@ class MD3QN(DQN):
         self.swing_slice = (int(self.swing_slice[0]), int(self.swing_slice[1]))
         self.policy_kwargs["swing_slice"] = self.swing_slice
         if self.use_masking:
-            if self.replay_buffer_class is None:
-                if self.n_steps > 1:
-                    raise ValueError("masked targets support 1-step returns only (n_steps=1)")
-                self.replay_buffer_class = MaskableReplayBuffer
-            elif not issubclass(self.replay_buffer_class, MaskableReplayBuffer):
-                raise ValueError(
-                    "use_masking needs a MaskableReplayBuffer (it stores next-state masks)"
-                )
+            self._require_buffer(MaskableReplayBuffer, "use_masking", "it stores next-state masks")
         if self.trains_per_leg:
-            if self.replay_buffer_class is None:
-                if self.n_steps > 1:
-                    raise ValueError("leg_batches supports 1-step returns only (n_steps=1)")
-                self.replay_buffer_class = LegReplayBuffer
-            elif not issubclass(self.replay_buffer_class, LegReplayBuffer):
-                raise ValueError("leg_batches needs a LegReplayBuffer (it samples one leg)")
+            self._require_buffer(LegReplayBuffer, "leg_batches", "it samples one leg")
             self.replay_buffer_kwargs = {**self.replay_buffer_kwargs,
                                          "swing_slice": self.swing_slice}
         super()._setup_model()
         # Loading copies weights into these same tensors, so the lists stay valid.
         self._online_parameters = list(self.q_net.parameters())
         self._target_parameters = list(self.q_net_target.parameters())
+
+    def _require_buffer(self, cls: type[ReplayBuffer], flag: str, why: str) -> None:
+        """Use ``cls`` as the replay buffer unless the caller gave one, which must be one."""
+        if self.replay_buffer_class is None:
+            if self.n_steps > 1:
+                raise ValueError(f"{flag} supports 1-step returns only (n_steps=1)")
+            self.replay_buffer_class = cls
+        elif not issubclass(self.replay_buffer_class, cls):
+            raise ValueError(f"{flag} needs a {cls.__name__} ({why})")
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_online_parameters", "_target_parameters"]
