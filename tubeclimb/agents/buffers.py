@@ -122,6 +122,11 @@ class LegReplayBuffer(ReplayBuffer):
         rows turned into tensors without a second copy (fancy indexing copied them already)."""
         if env_indices is None:
             env_indices = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))
+        return self._samples_at(batch_inds, env_indices, env)
+
+    def _samples_at(self, batch_inds: np.ndarray, env_indices: np.ndarray,
+                    env: VecNormalize | None) -> Any:
+        """The samples of rows ``batch_inds`` of environments ``env_indices``."""
         return ReplayBufferSamples(*self._rows(batch_inds, env_indices, env))
 
     def _rows(self, batch_inds: np.ndarray, env_indices: np.ndarray, env: VecNormalize | None
@@ -195,15 +200,9 @@ class MaskableReplayBuffer(LegReplayBuffer):
             masks[i] = np.asarray(info[MASK_INFO_KEY], dtype=bool).reshape(self.n_actions)
         return masks
 
-    def _get_samples(  # type: ignore[override]
-        self,
-        batch_inds: np.ndarray,
-        env: VecNormalize | None = None,
-        env_indices: np.ndarray | None = None,
-    ) -> MaskableReplayBufferSamples:
-        # Same draws and arrays as ReplayBuffer._get_samples, plus the masks of the same rows.
-        if env_indices is None:
-            env_indices = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))
+    def _samples_at(self, batch_inds: np.ndarray, env_indices: np.ndarray,
+                    env: VecNormalize | None) -> MaskableReplayBufferSamples:
+        """:class:`LegReplayBuffer`'s samples plus the next-state masks of the same rows."""
         return MaskableReplayBufferSamples(
             *self._rows(batch_inds, env_indices, env),
             discounts=None,
