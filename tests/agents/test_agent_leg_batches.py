@@ -11,6 +11,7 @@ from toy_env import ToyMaskedEnv
 
 from tubeclimb.agents import MD3QN
 from tubeclimb.agents.buffers import LegReplayBuffer, MaskableReplayBuffer
+from tubeclimb.agents.targets import LazyLegTargets
 
 
 def _filled_buffer(legs: list[int], n_envs: int = 1) -> LegReplayBuffer:
@@ -89,3 +90,48 @@ def test_mixed_batches_move_every_leg_present() -> None:
     moved = [any(not th.equal(a, b) for a, b in zip(before[k], net.parameters(), strict=True))
              for k, net in enumerate(model.q_net.q_net.legs)]
     assert all(moved)
+
+
+def test_lazy_leg_targets_equal_step_by_step_soft_updates() -> None:
+    """A random schedule of steps, leg updates (online weights change; flushed first, as the
+    training step does) and reads: the lazy targets against soft updates of every target at
+    every step, after every read."""
+    th.manual_seed(0)
+    rng = np.random.default_rng(0)
+    online = [[th.randn(5, 3), th.randn(3)] for _ in range(4)]
+    target = [[th.randn(5, 3), th.randn(3)] for _ in range(4)]
+    eager = [[t.clone() for t in leg] for leg in target]
+    lazy = LazyLegTargets(online, target, tau=0.05)
+    reads = 0
+    for _ in range(300):
+        lazy.step()
+        for k in range(4):  # target <- (1 - tau) target + tau online, every leg, every step
+            for t, o in zip(eager[k], online[k], strict=True):
+                t.mul_(0.95).add_(o, alpha=0.05)
+        leg = int(rng.integers(4))
+        lazy.flush([leg])  # the leg's online network is about to change
+        for o in online[leg]:
+            o.add_(0.1 * th.randn_like(o))
+        if rng.random() < 0.5:
+            read = int(rng.integers(4))
+            lazy.flush([read])
+            for t, e in zip(target[read], eager[read], strict=True):
+                assert th.allclose(t, e, rtol=1e-5, atol=1e-6)
+            reads += 1
+    lazy.flush_all()
+    for k in range(4):
+        for t, e in zip(target[k], eager[k], strict=True):
+            assert th.allclose(t, e, rtol=1e-5, atol=1e-6)
+    assert reads > 100
+
+
+def test_saving_writes_up_to_date_targets(tmp_path) -> None:  # noqa: ANN001
+    model = _model()
+    model.learn(5, reset_num_timesteps=False)
+    assert any(model._lazy_targets.pending)  # type: ignore[union-attr]
+    model.save(tmp_path / "m.zip")
+    assert not any(model._lazy_targets.pending)  # type: ignore[union-attr]
+    loaded = MD3QN.load(tmp_path / "m.zip")
+    for a, b in zip(model.q_net_target.parameters(), loaded.q_net_target.parameters(),
+                    strict=True):
+        assert th.equal(a, b)

@@ -98,7 +98,8 @@ def test_conflicting_policy_kwargs_are_rejected() -> None:
         MD3QN("MlpPolicy", ToyMaskedEnv(), policy_kwargs={"dueling": False}, dueling=True)
 
 
-def test_soft_update_every_target_update_interval_env_steps() -> None:
+@pytest.mark.parametrize("leg_batches", [True, False])  # per-leg lazy updates, and eager ones
+def test_soft_update_every_target_update_interval_env_steps(leg_batches: bool) -> None:
     """No gradient step (learning_starts beyond the run), target zeroed: after m Polyak steps
     target = online * (1 - (1 - tau)^m), with m = floor(steps / interval)."""
     model = MD3QN(
@@ -108,11 +109,14 @@ def test_soft_update_every_target_update_interval_env_steps() -> None:
         target_update_interval=5,
         learning_starts=10_000,
         seed=0,
+        leg_batches=leg_batches,
     )
+    assert (model._lazy_targets is not None) == leg_batches
     with th.no_grad():
         for p in model.q_net_target.parameters():
             p.zero_()
     model.learn(23)
+    model.flush_targets()  # lazy updates are applied when a target is read
     factor = 1.0 - 0.5**4
     for online, target in zip(
         model.q_net.parameters(), model.q_net_target.parameters(), strict=True

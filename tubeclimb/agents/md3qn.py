@@ -24,11 +24,13 @@ What changes against ``DQN`` and where:
   through its own leg's network;
 - soft target updates: as in SB3, ``_on_step`` runs ``target <- tau * online + (1 - tau) *
   target`` every ``target_update_interval`` environment steps (here in two multi-tensor calls
-  instead of two per tensor, same arithmetic). That is Algorithm 2's "if t mod freq = 0: update
-  the target with tau": ``freq`` maps to ``target_update_interval``, ``tau`` to ``tau``
-  (``tau=1`` is the classic hard copy). SB3 calls ``_on_step`` right after storing a
-  transition, before that step's gradient update, where Algorithm 2 updates the target after
-  it: the target lags one gradient step more, immaterial for a small ``tau``;
+  instead of two per tensor, same arithmetic; with per-leg training, per leg when its target
+  is next read, in closed form: :mod:`tubeclimb.agents.targets`). That is Algorithm 2's
+  "if t mod freq = 0: update the target with tau": ``freq`` maps to
+  ``target_update_interval``, ``tau`` to ``tau`` (``tau=1`` is the classic hard copy). SB3
+  calls ``_on_step`` right after storing a transition, before that step's gradient update,
+  where Algorithm 2 updates the target after it: the target lags one gradient step more,
+  immaterial for a small ``tau``;
 - epsilon: SB3's linear schedule by default; with ``exploration_decay`` the paper's
   multiplicative decay ``eps = max(eps_min, eps_start * rate ** count)``, ``count`` being the
   environment steps (or episodes) done so far, both restored on load, so a resumed run continues.
@@ -56,6 +58,7 @@ from tubeclimb.agents.policies import (
     MaskedQNetwork,
     MD3QNPolicy,
 )
+from tubeclimb.agents.targets import LazyLegTargets
 from tubeclimb.agents.variants import variant_name
 
 SelfMD3QN = TypeVar("SelfMD3QN", bound="MD3QN")
@@ -203,6 +206,26 @@ class MD3QN(DQN):
         # Loading copies weights into these same tensors, so the lists stay valid.
         self._online_parameters = list(self.q_net.parameters())
         self._target_parameters = list(self.q_net_target.parameters())
+        #: With per-leg training and no shared trunk, the Polyak steps wait per leg until the
+        #: leg's target is read or its online network changes (:mod:`tubeclimb.agents.targets`).
+        self._lazy_targets: LazyLegTargets | None = None
+        if self.trains_per_leg and not self.share_trunk:
+            self._lazy_targets = LazyLegTargets(
+                [list(net.parameters()) for net in self.q_net.q_net.legs],
+                [list(net.parameters()) for net in self.q_net_target.q_net.legs],
+                self.tau,
+            )
+
+    def flush_targets(self) -> None:
+        """Bring every target network up to date (see :mod:`tubeclimb.agents.targets`): what
+        the step-by-step soft updates would hold now. Saving does it itself."""
+        if self._lazy_targets is not None:
+            self._lazy_targets.flush_all()
+
+    def get_parameters(self) -> dict[str, dict]:
+        """SB3's ``get_parameters`` (what ``save`` stores), the targets up to date first."""
+        self.flush_targets()
+        return super().get_parameters()
 
     def _require_buffer(self, cls: type[ReplayBuffer], flag: str, why: str) -> None:
         """Use ``cls`` as the replay buffer unless the caller gave one, which must be one."""
@@ -214,7 +237,8 @@ class MD3QN(DQN):
             raise ValueError(f"{flag} needs a {cls.__name__} ({why})")
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_online_parameters", "_target_parameters"]
+        return [*super()._excluded_save_params(), "_online_parameters", "_target_parameters",
+                "_lazy_targets"]
 
     # ----------------------------------------------------------------- acting
     def predict(  # type: ignore[override]
@@ -275,7 +299,10 @@ class MD3QN(DQN):
         self._n_calls += 1
         # Each call is one env.step(), i.e. n_envs transitions (as in SB3).
         if self._n_calls % max(self.target_update_interval // self.n_envs, 1) == 0:
-            soft_update(self._online_parameters, self._target_parameters, self.tau)
+            if self._lazy_targets is not None:
+                self._lazy_targets.step()
+            else:
+                soft_update(self._online_parameters, self._target_parameters, self.tau)
             polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
         if self.exploration_decay is not None:
             self.exploration_rate = self._decayed_exploration_rate()
@@ -308,6 +335,8 @@ class MD3QN(DQN):
             chooser = target_q if online is None else online(next_observations)
             return _bootstrap(target_q, chooser, masks, lambda q, a: q.gather(1, a))
         legs = target.swing_legs_on_host(next_observations)
+        if self._lazy_targets is not None and legs is not None:
+            self._lazy_targets.flush(np.unique(legs))
         target_raw = target.raw(next_observations, legs)
         if online is None:
             chooser = target.q_net.aggregate(target_raw)
@@ -336,6 +365,8 @@ class MD3QN(DQN):
         losses = []
         for _ in range(gradient_steps):
             replay_data, leg = self._sample_batch(batch_size)
+            if self._lazy_targets is not None and leg is not None:
+                self._lazy_targets.flush([leg])  # its online network changes below
             # For n-step replay, the discount is gamma**n (smaller after an early termination).
             discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
             next_masks = getattr(replay_data, "next_action_masks", None)
