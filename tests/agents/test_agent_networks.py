@@ -103,13 +103,13 @@ def test_masked_q_network_routes_on_the_observation_one_hot() -> None:
     net = MaskedQNetwork(space, spaces.Discrete(5), FlattenExtractor(space), 21, per_leg=True)
     obs = th.zeros(4, 21)
     obs[th.arange(4), 12 + th.tensor([3, 0, 2, 1])] = 1.0
-    assert net.swing_leg(obs).tolist() == [3, 0, 2, 1]
+    assert net.swing_legs_on_host(obs).tolist() == [3, 0, 2, 1]
     moved = MaskedQNetwork(
         space, spaces.Discrete(5), FlattenExtractor(space), 21, swing_slice=(0, 4)
     )
     obs2 = th.zeros(1, 21)
     obs2[0, 2] = 1.0
-    assert moved.swing_leg(obs2).tolist() == [2]
+    assert moved.swing_legs_on_host(obs2).tolist() == [2]
 
 
 def test_bad_swing_slice_is_rejected() -> None:

@@ -90,14 +90,9 @@ class MaskedQNetwork(QNetwork):
             share_trunk=share_trunk,
         )
 
-    def swing_leg(self, obs: th.Tensor) -> th.Tensor:
-        """Index 0..3 of the swing leg of every observation (B,), from its one-hot."""
-        start, stop = self.swing_slice
-        return obs[:, start:stop].argmax(dim=1)
-
     def swing_legs_on_host(self, obs: th.Tensor) -> NDArray[np.int64] | None:
-        """:meth:`swing_leg` as a host array, what :class:`LegQHead` routes on (None with a
-        single network: nothing to route)."""
+        """Index 0..3 of the swing leg of every observation (B,), from its one-hot, as a host
+        array: what :class:`LegQHead` routes on (None with a single network: nothing to route)."""
         if not self.per_leg:
             return None
         start, stop = self.swing_slice
