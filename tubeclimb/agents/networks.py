@@ -2,7 +2,7 @@
 
 The paper trains "four separate MD3QN network models", one per leg, each with two hidden layers
 of 64 and a linear output of N Q-values. Here they are four separate ``nn.Sequential`` MLPs
-(:attr:`LegQHead.legs`), each built like SB3's ``create_mlp``, with their own parameters, so
+(:attr:`LegQHead.legs`), each built by SB3's ``create_mlp``, with their own parameters, so
 an optimizer step that only one leg's loss reached leaves the other three exactly where they
 were (no Adam momentum leaking into networks that got no gradient).
 
@@ -11,7 +11,7 @@ were (no Adam momentum leaking into networks that got no gradient).
 - Rows of several legs are split by leg and each part goes through its own network (a loop
   over the legs present); a leg's weights get gradients from its own rows only.
 
-With one network the layers are ordinary ``nn.Linear`` built in SB3's ``create_mlp`` order, so a
+With one network the layers are ordinary ``nn.Linear`` built by SB3's ``create_mlp``, so a
 non-dueling single network is SB3's ``QNetwork`` exactly (same initialisation, same outputs).
 """
 
@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 import torch as th
 from numpy.typing import NDArray
+from stable_baselines3.common.torch_layers import create_mlp
 from torch import nn
 
 
@@ -34,16 +35,6 @@ def dueling_action_values(value: th.Tensor, advantage: th.Tensor, actions: th.Te
     .gather(1, actions)`` to the bit (same operations on the same numbers, in the same order),
     without building the (B, N) table and its gradient."""
     return (value + advantage.gather(1, actions)) - advantage.mean(dim=1, keepdim=True)
-
-
-def _mlp(in_features: int, net_arch: list[int], activation_fn: type[nn.Module]) -> list[nn.Module]:
-    """Hidden layers in SB3's ``create_mlp`` order: Linear, activation, ..."""
-    layers: list[nn.Module] = []
-    last = in_features
-    for width in net_arch:
-        layers += [nn.Linear(last, width), activation_fn()]
-        last = width
-    return layers
 
 
 class LegQHead(nn.Module):
@@ -72,17 +63,15 @@ class LegQHead(nn.Module):
         self.share_trunk = share_trunk and n_legs > 1
         n_out = n_actions + 1 if dueling else n_actions
         last = net_arch[-1] if net_arch else features_dim
-        if n_legs == 1 or self.share_trunk:
-            self.trunk = nn.Sequential(*_mlp(features_dim, net_arch, activation_fn))
+        if n_legs == 1 or self.share_trunk:  # hidden layers only (output_dim -1: none)
+            self.trunk = nn.Sequential(*create_mlp(features_dim, -1, net_arch, activation_fn))
         if n_legs == 1:
             self.out = nn.Linear(last, n_out)
             return
-        #: leg k's network (its hidden layers unless shared, and its output layer)
+        #: leg k's network: its hidden layers unless shared, and its output layer
         self.legs = nn.ModuleList(
-            nn.Sequential(
-                *([] if self.share_trunk else _mlp(features_dim, net_arch, activation_fn)),
-                nn.Linear(last, n_out),
-            )
+            nn.Sequential(nn.Linear(last, n_out)) if self.share_trunk
+            else nn.Sequential(*create_mlp(features_dim, n_out, net_arch, activation_fn))
             for _ in range(n_legs)
         )
 

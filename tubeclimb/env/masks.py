@@ -392,7 +392,7 @@ class LandingOracle:
         """Memoise a relative table: its reasons, landable actions and their relative targets."""
         if len(self.memo) >= self.max_memo:
             self.memo.clear()
-        if self.kernel_module is not None:
+        if self.kernel is not None:  # the compiled route's twin of the two lines below
             self.memo[key] = (rel, *self.kernel_module.memo_entry(rel, target, ref))
             return
         landable = np.flatnonzero(rel == 0)
