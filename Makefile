@@ -14,7 +14,7 @@ ARGS   ?=
 export OMP_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
 
-.PHONY: setup test train bench figures tensorboard lint format clean
+.PHONY: setup test sb3-suite train bench figures tensorboard lint format clean
 
 $(STAMP): setup.cfg pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -28,6 +28,9 @@ setup: $(STAMP)  ## create .venv and install the pinned stack
 
 test: $(STAMP)  ## run the test suite
 	$(BIN)/python -m pytest
+
+sb3-suite: $(STAMP)  ## SB3's own DQN tests (from its sdist, cached under runs/) with MD3QN as DQN
+	$(BIN)/python tests/sb3_suite/run.py
 
 train: $(STAMP)  ## train MD3QN on the default square training plate, then print its metric table
 	$(BIN)/tubeclimb train --agent $(AGENT) --env $(ENV) --seed $(SEED) $(ARGS)

@@ -45,7 +45,12 @@ class ToyMaskedEnv(gym.Env[NDArray[np.float32], np.int64]):
         self.invalid_penalty = invalid_penalty
         self.n_actions = len(OFFSETS)
         dim = MASK_START + self.n_actions
-        self.observation_space = spaces.Box(-2.0, 2.0, shape=(dim,), dtype=np.float32)
+        # The real env's bounds: the one-hot and the flags in [0, 1] (where MD3QN's per_leg
+        # default looks for a swing one-hot), the rest in [-2, 2].
+        low = np.full(dim, -2.0, dtype=np.float32)
+        high = np.full(dim, 2.0, dtype=np.float32)
+        low[SWING_ONEHOT.start :], high[SWING_ONEHOT.start :] = 0.0, 1.0
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.action_space = spaces.Discrete(self.n_actions)
         self.pos = np.zeros(2, dtype=np.int64)
         self.goal = np.zeros(2, dtype=np.int64)

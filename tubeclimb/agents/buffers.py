@@ -4,10 +4,12 @@
   batch of one leg's transitions: with the paper's four separate networks, the network of the
   leg that just moved learns from its own leg's experience (Algorithm 2's update per foot).
 - :class:`MaskableReplayBuffer` adds the next-state masks that the masked double-Q target
-  needs. The environment puts the mask of the state it has just reached in every ``step()``
-  info (``info["action_mask"]``); SB3 hands ``add()`` the infos of the step before the
-  vectorised env's automatic reset, so at an episode end this is the mask of the terminal
-  state, matching the stored terminal observation.
+  needs (:class:`MaskableDictReplayBuffer`: the same for ``Dict`` observations). They come in
+  every ``add()`` as ``info["action_mask"]``: TubeClimb envs put the mask of the state just
+  reached there themselves (SB3 hands ``add()`` the infos of the step before the vectorised
+  env's automatic reset, so at an episode end this is the terminal state's mask, matching the
+  stored terminal observation); for other envs :class:`tubeclimb.agents.MD3QN` fills it from
+  their ``action_masks()`` (see ``MD3QN._store_transition``).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from typing import Any, NamedTuple
 import numpy as np
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.buffers import ReplayBuffer
+from stable_baselines3.common.buffers import DictReplayBuffer, ReplayBuffer
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from stable_baselines3.common.vec_env import VecNormalize
 
@@ -190,15 +192,7 @@ class MaskableReplayBuffer(LegReplayBuffer):
 
     def masks_from_infos(self, infos: list[dict[str, Any]]) -> np.ndarray:
         """(n_envs, N) bool from ``info["action_mask"]``; missing is an error, never all-True."""
-        masks = np.empty((self.n_envs, self.n_actions), dtype=bool)
-        for i, info in enumerate(infos):
-            if MASK_INFO_KEY not in info:
-                raise KeyError(
-                    f"step() info has no {MASK_INFO_KEY!r}: a masked agent needs the "
-                    "environment to report the mask of the resulting state in every step"
-                )
-            masks[i] = np.asarray(info[MASK_INFO_KEY], dtype=bool).reshape(self.n_actions)
-        return masks
+        return masks_from_infos(infos, self.n_envs, self.n_actions)
 
     def _samples_at(self, batch_inds: np.ndarray, env_indices: np.ndarray,
                     env: VecNormalize | None) -> MaskableReplayBufferSamples:
@@ -208,3 +202,87 @@ class MaskableReplayBuffer(LegReplayBuffer):
             discounts=None,
             next_action_masks=self._fresh_to_torch(self.next_action_masks[batch_inds, env_indices]),
         )
+
+
+class MaskableDictReplayBufferSamples(NamedTuple):
+    """SB3's ``DictReplayBufferSamples`` plus ``next_action_masks`` (B, N) bool."""
+
+    observations: dict[str, th.Tensor]
+    actions: th.Tensor
+    next_observations: dict[str, th.Tensor]
+    dones: th.Tensor
+    rewards: th.Tensor
+    discounts: th.Tensor | None
+    next_action_masks: th.Tensor
+
+
+class MaskableDictReplayBuffer(DictReplayBuffer):
+    """SB3's ``DictReplayBuffer`` with a (buffer_size, n_envs, N) array of next-state masks:
+    masked targets for ``Dict`` observations (``MultiInputPolicy``). No per-leg sampling: the
+    per-leg networks need a flat observation."""
+
+    def __init__(
+        self,
+        buffer_size: int,
+        observation_space: spaces.Dict,
+        action_space: spaces.Space,
+        **kwargs: Any,
+    ) -> None:
+        """``DictReplayBuffer``'s arguments (``device``, ``n_envs``, ...)."""
+        if not isinstance(action_space, spaces.Discrete):
+            raise ValueError("MaskableDictReplayBuffer needs a Discrete action space")
+        super().__init__(buffer_size, observation_space, action_space, **kwargs)
+        self.n_actions = int(action_space.n)
+        self.next_action_masks = np.ones(
+            (self.buffer_size, self.n_envs, self.n_actions), dtype=bool
+        )
+
+    def add(  # type: ignore[override]
+        self,
+        obs: dict[str, np.ndarray],
+        next_obs: dict[str, np.ndarray],
+        action: np.ndarray,
+        reward: np.ndarray,
+        done: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        self.next_action_masks[self.pos] = masks_from_infos(infos, self.n_envs, self.n_actions)
+        super().add(obs, next_obs, action, reward, done, infos)
+
+    def _get_samples(  # type: ignore[override]
+        self, batch_inds: np.ndarray, env: VecNormalize | None = None
+    ) -> MaskableDictReplayBufferSamples:
+        """``DictReplayBuffer._get_samples`` (the same env-index draw), plus the masks of the
+        same rows."""
+        env_indices = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))
+        obs = self._normalize_obs(
+            {key: o[batch_inds, env_indices, :] for key, o in self.observations.items()}, env
+        )
+        next_obs = self._normalize_obs(
+            {key: o[batch_inds, env_indices, :] for key, o in self.next_observations.items()}, env
+        )
+        assert isinstance(obs, dict) and isinstance(next_obs, dict)
+        dones = self.dones[batch_inds, env_indices] * (1 - self.timeouts[batch_inds, env_indices])
+        rewards = self.rewards[batch_inds, env_indices].reshape(-1, 1)
+        return MaskableDictReplayBufferSamples(
+            observations={key: self.to_torch(o) for key, o in obs.items()},
+            actions=self.to_torch(self.actions[batch_inds, env_indices]),
+            next_observations={key: self.to_torch(o) for key, o in next_obs.items()},
+            dones=self.to_torch(dones).reshape(-1, 1),
+            rewards=self.to_torch(self._normalize_reward(rewards, env)),
+            discounts=None,
+            next_action_masks=self.to_torch(self.next_action_masks[batch_inds, env_indices]),
+        )
+
+
+def masks_from_infos(infos: list[dict[str, Any]], n_envs: int, n_actions: int) -> np.ndarray:
+    """(n_envs, N) bool from ``info["action_mask"]``; missing is an error, never all-True."""
+    masks = np.empty((n_envs, n_actions), dtype=bool)
+    for i, info in enumerate(infos):
+        if MASK_INFO_KEY not in info:
+            raise KeyError(
+                f"step() info has no {MASK_INFO_KEY!r}: a masked buffer needs the mask of the "
+                "resulting state with every transition"
+            )
+        masks[i] = np.asarray(info[MASK_INFO_KEY], dtype=bool).reshape(n_actions)
+    return masks

@@ -43,6 +43,7 @@ from typing import Any, ClassVar, Literal, TypeVar
 
 import numpy as np
 import torch as th
+from gymnasium import spaces
 from sb3_contrib.common.maskable.utils import get_action_masks, is_masking_supported
 from stable_baselines3 import DQN
 from stable_baselines3.common.buffers import ReplayBuffer
@@ -51,12 +52,20 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import polyak_update
 from torch.nn import functional as F
 
-from tubeclimb.agents.buffers import LegReplayBuffer, MaskableReplayBuffer
+from tubeclimb.agents.buffers import (
+    MASK_INFO_KEY,
+    LegReplayBuffer,
+    MaskableDictReplayBuffer,
+    MaskableReplayBuffer,
+)
 from tubeclimb.agents.masking import has_valid_action, sample_valid_action, target_argmax
 from tubeclimb.agents.policies import (
     DEFAULT_SWING_SLICE,
     MaskedQNetwork,
+    MD3QNCnnPolicy,
+    MD3QNMultiInputPolicy,
     MD3QNPolicy,
+    carries_swing_onehot,
 )
 from tubeclimb.agents.targets import LazyLegTargets
 from tubeclimb.agents.variants import variant_name
@@ -69,15 +78,29 @@ class MD3QN(DQN):
 
     :param dueling: dueling head ``V + A - mean(A)``.
     :param double_q: double-Q target (online network chooses, target network values).
-    :param use_masking: act and bootstrap over valid actions only (``env.action_masks()`` when
-        acting, ``info["action_mask"]`` stored for targets).
+    :param use_masking: act and bootstrap over valid actions only. Masks when acting:
+        ``env.action_masks()`` (sb3-contrib's protocol); in :meth:`predict`, ``action_masks``
+        or, without them, the observation's flags at ``mask_slice``. Next-state masks for the
+        targets: ``info["action_mask"]`` where the env reports it, else ``action_masks()``
+        after the step (see :meth:`_store_transition`).
     :param per_leg: one network per leg, routed by the swing-leg one-hot (the paper's four).
+        None (default): on where the observation can hold the one-hot at ``swing_slice`` (a
+        flat Box bounded to [0, 1] there, :func:`~tubeclimb.agents.policies.carries_swing_onehot`),
+        off elsewhere; True on any other observation is a ``ValueError``.
     :param share_trunk: with ``per_leg``, shared hidden layers and per-leg output layers.
     :param leg_batches: with ``per_leg``, each gradient step trains the network of the leg that
         just moved, on a batch of that leg's own transitions (Algorithm 2 updates per foot; the
         other networks get no gradient and do not move). False: mixed batches, every row
         through its own leg's network.
     :param swing_slice: ``(start, stop)`` of the swing-leg one-hot in the observation.
+    :param mask_slice: ``(start, stop)`` of the N landability flags in a flat observation
+        (TubeClimb's ``MASK_SLICE``), or None. With it, :meth:`predict` without
+        ``action_masks`` masks with these flags, so SB3's ``evaluate_policy`` and
+        ``EvalCallback`` score the masked agent as it acts (raw flags: under observation
+        normalisation pass ``action_masks`` instead).
+    :param exploration_per_env: one epsilon coin per observation of a batch (per environment);
+        False: one coin for the whole batch, as SB3's ``DQN.predict`` (the same draw with one
+        observation).
     :param exploration_decay: multiplicative epsilon decay rate (paper); None keeps SB3's
         linear ``exploration_fraction`` schedule.
     :param exploration_decay_unit: what ``count`` in ``rate ** count`` counts: env "step"s or
@@ -86,6 +109,8 @@ class MD3QN(DQN):
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {  # type: ignore[assignment]
         "MlpPolicy": MD3QNPolicy,
+        "CnnPolicy": MD3QNCnnPolicy,
+        "MultiInputPolicy": MD3QNMultiInputPolicy,
         "MD3QNPolicy": MD3QNPolicy,
     }
     policy: MD3QNPolicy
@@ -120,21 +145,22 @@ class MD3QN(DQN):
         dueling: bool = True,
         double_q: bool = True,
         use_masking: bool = True,
-        per_leg: bool = True,
+        per_leg: bool | None = None,
         share_trunk: bool = False,
         leg_batches: bool = True,
         swing_slice: tuple[int, int] = DEFAULT_SWING_SLICE,
+        mask_slice: tuple[int, int] | None = None,
+        exploration_per_env: bool = True,
         exploration_decay: float | None = None,
         exploration_decay_unit: Literal["step", "episode"] = "step",
         _init_setup_model: bool = True,
     ) -> None:
-        head = {"dueling": dueling, "per_leg": per_leg, "share_trunk": share_trunk}
-        head["swing_slice"] = (int(swing_slice[0]), int(swing_slice[1]))
         policy_kwargs = dict(policy_kwargs or {})
-        for key, value in head.items():
-            if key in policy_kwargs and policy_kwargs[key] != value:
-                raise ValueError(f"policy_kwargs[{key!r}] contradicts MD3QN's {key}={value!r}")
-        policy_kwargs.update(head)
+        for key in HEAD_FLAGS:
+            if key in policy_kwargs:  # the flags are set once, on the algorithm (and saved there)
+                raise ValueError(
+                    f"policy_kwargs[{key!r}]: set {key} as an MD3QN argument, not a policy kwarg"
+                )
         if exploration_decay is not None and not 0.0 < exploration_decay <= 1.0:
             raise ValueError(f"exploration_decay must be in (0, 1], got {exploration_decay}")
         if exploration_decay_unit not in ("step", "episode"):
@@ -175,7 +201,9 @@ class MD3QN(DQN):
         self.per_leg = per_leg
         self.share_trunk = share_trunk
         self.leg_batches = leg_batches
-        self.swing_slice = head["swing_slice"]
+        self.swing_slice = (int(swing_slice[0]), int(swing_slice[1]))
+        self.mask_slice = mask_slice
+        self.exploration_per_env = exploration_per_env
         self.exploration_decay = exploration_decay
         self.exploration_decay_unit = exploration_decay_unit
         if _init_setup_model:
@@ -184,7 +212,7 @@ class MD3QN(DQN):
     @property
     def trains_per_leg(self) -> bool:
         """Whether gradient steps sample one leg's transitions (``per_leg`` and ``leg_batches``)."""
-        return self.per_leg and self.leg_batches
+        return bool(self.per_leg) and self.leg_batches
 
     @property
     def variant_name(self) -> str:
@@ -195,9 +223,25 @@ class MD3QN(DQN):
     def _setup_model(self) -> None:
         # save() stores tuples as lists; keep the slice a tuple so flags compare equal after load.
         self.swing_slice = (int(self.swing_slice[0]), int(self.swing_slice[1]))
-        self.policy_kwargs["swing_slice"] = self.swing_slice
+        if self.per_leg is None:
+            self.per_leg = carries_swing_onehot(self.observation_space, self.swing_slice)
+        self.mask_slice = _checked_mask_slice(
+            self.mask_slice, self.observation_space, self.action_space
+        )
+        # The policy's copy of the head flags (saved with it, so a policy loads alone too).
+        self.policy_kwargs.update(
+            dueling=self.dueling,
+            per_leg=self.per_leg,
+            share_trunk=self.share_trunk,
+            swing_slice=self.swing_slice,
+        )
         if self.use_masking:
-            self._require_buffer(MaskableReplayBuffer, "use_masking", "it stores next-state masks")
+            masked_buffer = (
+                MaskableDictReplayBuffer
+                if isinstance(self.observation_space, spaces.Dict)
+                else MaskableReplayBuffer
+            )
+            self._require_buffer(masked_buffer, "use_masking", "it stores next-state masks")
         if self.trains_per_leg:
             self._require_buffer(LegReplayBuffer, "leg_batches", "it samples one leg")
             self.replay_buffer_kwargs = {**self.replay_buffer_kwargs,
@@ -249,18 +293,21 @@ class MD3QN(DQN):
         deterministic: bool = False,
         action_masks: np.ndarray | None = None,
     ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
-        """Epsilon-greedy action(s), MaskablePPO's signature.
+        """``DQN.predict`` (epsilon-greedy, greedy with ``deterministic``) with MaskablePPO's
+        signature: an array of the action space's shape for one observation, (n,) for n.
 
-        ``action_masks`` (N,) or (n_envs, N) restricts both the greedy and the random choice
-        when ``use_masking``; an unmasked variant ignores them (it acts as trained). One
-        epsilon coin per observation of the batch.
+        With ``use_masking``, ``action_masks`` (N,) or (n, N) restricts both the greedy and
+        the random choice; without them, the observation's flags at ``mask_slice`` (when set).
+        An unmasked variant ignores masks (it acts as trained). The epsilon coin: one per
+        observation (``exploration_per_env``), or one for the batch as in ``DQN``.
         """
-        masks = action_masks if self.use_masking else None
+        masks = self._acting_masks(observation, action_masks)
         if deterministic:
             return self.policy.predict(observation, state, episode_start, True, action_masks=masks)
         vectorized = self.policy.is_vectorized_observation(observation)
         n_batch = _batch_size(observation) if vectorized else 1
-        explore = np.random.rand(n_batch) < self.exploration_rate
+        coins = np.random.rand(n_batch if self.exploration_per_env else 1)
+        explore = np.broadcast_to(coins < self.exploration_rate, (n_batch,))
         if explore.all():
             actions = np.zeros(n_batch, dtype=np.int64)
         else:
@@ -273,7 +320,65 @@ class MD3QN(DQN):
             actions[i] = sample_valid_action(
                 self.action_space, None if mask_rows is None else mask_rows[i]
             )
-        return (actions if vectorized else actions[0].reshape(())), state
+        return (actions if vectorized else np.asarray(actions[0])), state
+
+    def _acting_masks(
+        self, observation: np.ndarray | dict[str, np.ndarray], action_masks: np.ndarray | None
+    ) -> np.ndarray | None:
+        """The masks :meth:`predict` acts on: None unless ``use_masking``; the given ones, or
+        the observation's flags at ``mask_slice``."""
+        if not self.use_masking:
+            return None
+        if action_masks is not None or self.mask_slice is None:
+            return action_masks
+        start, stop = self.mask_slice
+        return np.asarray(observation)[..., start:stop] > 0.5
+
+    def _store_transition(
+        self,
+        replay_buffer: ReplayBuffer,
+        buffer_action: np.ndarray,
+        new_obs: np.ndarray | dict[str, np.ndarray],
+        reward: np.ndarray,
+        dones: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        """SB3's ``_store_transition``; a masked buffer also gets the next-state masks.
+
+        An env that reports ``info["action_mask"]`` (TubeClimb) gives them itself. Otherwise
+        (sb3-contrib's protocol: ``action_masks()`` only) they are read after the step with
+        ``get_action_masks``: the masks of the states the envs are in now. For an env whose
+        episode just ended the vectorised env has already reset it, so the terminal state's
+        mask is gone; the flags of the terminal observation at ``mask_slice`` stand in when
+        set, all actions valid otherwise. Either is harmless where the episode terminated: a
+        terminal next state is not bootstrapped (``1 - done`` is 0), whatever its mask. After
+        a time-limit truncation SB3 does bootstrap it; all-valid then makes the target the
+        unmasked max of the next state's Q-values.
+        """
+        if isinstance(replay_buffer, MaskableReplayBuffer | MaskableDictReplayBuffer) and not all(
+            MASK_INFO_KEY in info for info in infos
+        ):
+            infos = self._infos_with_next_masks(infos, dones)
+        super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
+
+    def _infos_with_next_masks(
+        self, infos: list[dict[str, Any]], dones: np.ndarray
+    ) -> list[dict[str, Any]]:
+        """Copies of ``infos`` with ``info["action_mask"]`` (see :meth:`_store_transition`)."""
+        assert self.env is not None
+        current = get_action_masks(self.env).reshape(len(infos), -1).astype(bool)
+        filled = []
+        for i, info in enumerate(infos):
+            mask = current[i]
+            if dones[i]:
+                mask = np.ones_like(mask)
+                terminal = info.get("terminal_observation")
+                if self.mask_slice is not None and terminal is not None:
+                    if self._vec_normalize_env is not None:
+                        terminal = self._vec_normalize_env.unnormalize_obs(terminal)
+                    mask = np.asarray(terminal)[self.mask_slice[0] : self.mask_slice[1]] > 0.5
+            filled.append(info if MASK_INFO_KEY in info else {**info, MASK_INFO_KEY: mask})
+        return filled
 
     def _sample_action(
         self,
@@ -419,6 +524,39 @@ class MD3QN(DQN):
             reset_num_timesteps=reset_num_timesteps,
             progress_bar=progress_bar,
         )
+
+
+#: MD3QN flags that are also the policy's (network) options.
+HEAD_FLAGS = ("dueling", "per_leg", "share_trunk", "swing_slice")
+
+
+def _checked_mask_slice(
+    mask_slice: tuple[int, int] | list[int] | None,
+    observation_space: spaces.Space | None,
+    action_space: spaces.Space | None,
+) -> tuple[int, int] | None:
+    """``mask_slice`` as a tuple (saving turns it into a list), checked against the spaces."""
+    if mask_slice is None:
+        return None
+    start, stop = int(mask_slice[0]), int(mask_slice[1])
+    if observation_space is None or action_space is None:  # loading without an env
+        return start, stop
+    shape = getattr(observation_space, "shape", None)
+    n_actions = getattr(action_space, "n", None)
+    if (
+        not isinstance(observation_space, spaces.Box)
+        or not shape
+        or len(shape) != 1
+        or n_actions is None
+        or stop - start != int(n_actions)
+        or start < 0
+        or stop > shape[0]
+    ):
+        raise ValueError(
+            f"mask_slice {mask_slice} must span the {n_actions} action flags of a flat Box "
+            f"observation (observation space: {observation_space})"
+        )
+    return start, stop
 
 
 def soft_update(online: list[th.Tensor], target: list[th.Tensor], tau: float) -> None:

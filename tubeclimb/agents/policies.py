@@ -11,7 +11,11 @@ Design decision, dueling mean: ``Q(s, a) = V(s) + A(s, a) - mean_a' A(s, a')`` w
 - it is defined in a dead end (no valid action), where a mean over valid actions is 0/0.
 
 Per-leg routing reads the swing-leg one-hot from the raw observation at ``swing_slice``
-(``tubeclimb.env.SWING_ONEHOT``, 12:16 by default), so the network does not depend on N.
+(``tubeclimb.env.SWING_ONEHOT``, 12:16 by default), so the network does not depend on N; it
+needs a flat ``Box`` observation. The three policies are SB3's three DQN policies (features
+extractors ``FlattenExtractor``, ``NatureCNN``, ``CombinedExtractor``) with these networks:
+``MlpPolicy`` (:class:`MD3QNPolicy`), ``CnnPolicy`` (:class:`MD3QNCnnPolicy`) and
+``MultiInputPolicy`` (:class:`MD3QNMultiInputPolicy`).
 """
 
 from __future__ import annotations
@@ -23,9 +27,9 @@ import torch as th
 from gymnasium import spaces
 from numpy.typing import NDArray
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
-from stable_baselines3.dqn.policies import DQNPolicy, QNetwork
+from stable_baselines3.dqn.policies import CnnPolicy, DQNPolicy, MultiInputPolicy, QNetwork
 from torch import nn
 
 from tubeclimb.agents.masking import as_mask_tensor, masked_argmax, masked_argmax_from_host
@@ -108,8 +112,8 @@ class MaskedQNetwork(QNetwork):
     def raw(self, obs: PyTorchObs, legs: NDArray[np.int64] | None = None) -> th.Tensor:
         """The head's outputs (B, n_out) before the dueling aggregation (see :class:`LegQHead`)."""
         features = self.extract_features(obs, self.features_extractor)
-        if legs is None:
-            assert isinstance(obs, th.Tensor)
+        if legs is None and self.per_leg:
+            assert isinstance(obs, th.Tensor)  # per-leg networks take flat observations only
             legs = self.swing_legs_on_host(obs)
         return self.q_net.raw(features, legs)
 
@@ -161,22 +165,24 @@ class MD3QNPolicy(DQNPolicy):
         observation_space: spaces.Space,
         action_space: spaces.Discrete,
         lr_schedule: Schedule,
-        net_arch: list[int] | None = None,
-        activation_fn: type[nn.Module] = nn.ReLU,
-        features_extractor_class: type[BaseFeaturesExtractor] = FlattenExtractor,
-        features_extractor_kwargs: dict[str, Any] | None = None,
-        normalize_images: bool = True,
-        optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
-        optimizer_kwargs: dict[str, Any] | None = None,
+        *,
         dueling: bool = True,
         per_leg: bool = True,
         share_trunk: bool = False,
         swing_slice: tuple[int, int] = DEFAULT_SWING_SLICE,
+        **kwargs: Any,
     ) -> None:
+        """The head options, then the arguments of the SB3 policy class this one extends
+        (``DQNPolicy``, ``CnnPolicy`` or ``MultiInputPolicy``: net_arch, features extractor,
+        optimizer, ...)."""
         # Four networks mean four times the parameters; the fused Adam kernel (same update
         # rule) halves the optimizer's share of a training step on CPU.
-        if optimizer_kwargs is None and optimizer_class in (th.optim.Adam, th.optim.AdamW):
-            optimizer_kwargs = {"fused": True}
+        optimizer_class = kwargs.get("optimizer_class", th.optim.Adam)
+        if kwargs.get("optimizer_kwargs") is None and optimizer_class in (
+            th.optim.Adam,
+            th.optim.AdamW,
+        ):
+            kwargs["optimizer_kwargs"] = {"fused": True}
         self._online_modules: list[nn.Module] | None = None  # filled on first mode switch
         # DQNPolicy.__init__ builds the networks, so the head options must exist before it runs.
         self.head_kwargs = {
@@ -185,18 +191,7 @@ class MD3QNPolicy(DQNPolicy):
             "share_trunk": share_trunk,
             "swing_slice": (int(swing_slice[0]), int(swing_slice[1])),
         }
-        super().__init__(
-            observation_space,
-            action_space,
-            lr_schedule,
-            net_arch=net_arch,
-            activation_fn=activation_fn,
-            features_extractor_class=features_extractor_class,
-            features_extractor_kwargs=features_extractor_kwargs,
-            normalize_images=normalize_images,
-            optimizer_class=optimizer_class,
-            optimizer_kwargs=optimizer_kwargs,
-        )
+        super().__init__(observation_space, action_space, lr_schedule, **kwargs)
 
     def _build(self, lr_schedule: Schedule) -> None:
         self.net_args.update(self.head_kwargs)
@@ -263,12 +258,38 @@ class MD3QNPolicy(DQNPolicy):
         return data
 
 
+class MD3QNCnnPolicy(MD3QNPolicy, CnnPolicy):
+    """SB3's DQN ``CnnPolicy`` (``NatureCNN`` features) with MD3QN's networks (no per-leg
+    networks: they need a flat observation)."""
+
+
+class MD3QNMultiInputPolicy(MD3QNPolicy, MultiInputPolicy):
+    """SB3's DQN ``MultiInputPolicy`` (``Dict`` observations, ``CombinedExtractor``) with
+    MD3QN's networks (no per-leg networks: they need a flat observation)."""
+
+
+def carries_swing_onehot(observation_space: spaces.Space, swing_slice: tuple[int, int]) -> bool:
+    """Whether the observation can hold the swing one-hot at ``swing_slice``: a flat ``Box``
+    with 4 entries there, each bounded to [0, 1] (TubeClimb's layout). What ``per_leg=None``
+    resolves to; an env whose [0, 1] entries there are something else needs ``per_leg=False``."""
+    start, stop = swing_slice
+    if not isinstance(observation_space, spaces.Box) or len(observation_space.shape) != 1:
+        return False
+    if stop - start != N_LEGS or start < 0 or stop > observation_space.shape[0]:
+        return False
+    low, high = observation_space.low[start:stop], observation_space.high[start:stop]
+    return bool(np.all(low >= 0.0) and np.all(high <= 1.0))
+
+
 def _check_swing_slice(swing_slice: tuple[int, int], observation_space: spaces.Space) -> None:
     """Per-leg routing needs a 4-wide slice inside a flat observation."""
     start, stop = swing_slice
     shape = getattr(observation_space, "shape", None)
     if not shape or len(shape) != 1:
-        raise ValueError("per_leg networks need a flat Box observation holding the swing one-hot")
+        raise ValueError(
+            "per_leg networks need a flat Box observation holding the swing one-hot "
+            f"(observation space: {type(observation_space).__name__} of shape {shape})"
+        )
     if stop - start != N_LEGS or start < 0 or stop > shape[0]:
         raise ValueError(
             f"swing_slice {swing_slice} must span {N_LEGS} entries of the observation "
