@@ -292,6 +292,6 @@ def _check_swing_slice(swing_slice: tuple[int, int], observation_space: spaces.S
         )
     if stop - start != N_LEGS or start < 0 or stop > shape[0]:
         raise ValueError(
-            f"swing_slice {swing_slice} must span {N_LEGS} entries of the observation "
-            f"(size {shape[0]})"
+            f"per_leg networks route on the swing one-hot: swing_slice {swing_slice} must "
+            f"span {N_LEGS} entries of the observation (size {shape[0]})"
         )

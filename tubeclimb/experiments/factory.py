@@ -11,7 +11,7 @@ from torch import nn
 
 from tubeclimb.agents import MD3QN
 from tubeclimb.config.agent import AgentConfig, DQNFamilyConfig
-from tubeclimb.env import SWING_ONEHOT
+from tubeclimb.env import MASK_START, SWING_ONEHOT
 
 ACTIVATIONS: dict[str, type[nn.Module]] = {
     "relu": nn.ReLU,
@@ -33,7 +33,9 @@ def build_model(
     tensorboard_log: Path | None = None,
     verbose: int = 0,
 ) -> BaseAlgorithm:
-    """A fresh model of ``cfg`` on ``env``; the per-leg routing reads ``tubeclimb.env``'s slice."""
+    """A fresh model of ``cfg`` on ``env``; the per-leg routing reads ``tubeclimb.env``'s slice,
+    and ``predict`` without masks the observation's landability flags (so SB3's own
+    ``evaluate_policy`` and ``EvalCallback`` score a masked MD3QN as it acts)."""
     policy_kwargs = {"net_arch": list(cfg.net_arch), "activation_fn": ACTIVATIONS[cfg.activation]}
     log = None if tensorboard_log is None else str(tensorboard_log)
     if isinstance(cfg, DQNFamilyConfig):
@@ -42,6 +44,7 @@ def build_model(
             env,
             policy_kwargs=policy_kwargs,
             swing_slice=(SWING_ONEHOT.start, SWING_ONEHOT.stop),
+            mask_slice=(MASK_START, MASK_START + int(env.action_space.n)),  # type: ignore[attr-defined]
             seed=seed,
             tensorboard_log=log,
             verbose=verbose,
