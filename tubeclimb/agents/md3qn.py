@@ -66,6 +66,7 @@ from tubeclimb.agents.policies import (
     MD3QNMultiInputPolicy,
     MD3QNPolicy,
     carries_swing_onehot,
+    check_swing_slice,
 )
 from tubeclimb.agents.targets import LazyLegTargets
 from tubeclimb.agents.variants import variant_name
@@ -225,6 +226,8 @@ class MD3QN(DQN):
         self.swing_slice = (int(self.swing_slice[0]), int(self.swing_slice[1]))
         if self.per_leg is None:
             self.per_leg = carries_swing_onehot(self.observation_space, self.swing_slice)
+        elif self.per_leg and self.observation_space is not None:
+            check_swing_slice(self.swing_slice, self.observation_space)  # before the buffers
         self.mask_slice = _checked_mask_slice(
             self.mask_slice, self.observation_space, self.action_space
         )

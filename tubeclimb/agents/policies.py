@@ -83,7 +83,7 @@ class MaskedQNetwork(QNetwork):
         self.share_trunk = share_trunk
         self.swing_slice = (int(swing_slice[0]), int(swing_slice[1]))
         if per_leg:
-            _check_swing_slice(self.swing_slice, observation_space)
+            check_swing_slice(self.swing_slice, observation_space)
         self.q_net = LegQHead(
             features_dim,
             int(action_space.n),
@@ -281,7 +281,7 @@ def carries_swing_onehot(observation_space: spaces.Space, swing_slice: tuple[int
     return bool(np.all(low >= 0.0) and np.all(high <= 1.0))
 
 
-def _check_swing_slice(swing_slice: tuple[int, int], observation_space: spaces.Space) -> None:
+def check_swing_slice(swing_slice: tuple[int, int], observation_space: spaces.Space) -> None:
     """Per-leg routing needs a 4-wide slice inside a flat observation."""
     start, stop = swing_slice
     shape = getattr(observation_space, "shape", None)
