@@ -152,3 +152,21 @@ def test_variant_names_and_tensorboard_run_name(tmp_path: Path) -> None:
     model = MD3QN("MlpPolicy", ToyMaskedEnv(), tensorboard_log=str(tmp_path), **SMALL)
     model.learn(50)
     assert (tmp_path / "md3qn_1").is_dir()
+
+
+@pytest.mark.parametrize("flag", ["share_trunk", "leg_batches"])
+def test_per_leg_options_without_per_leg_networks_are_one_line_errors(flag: str) -> None:
+    with pytest.raises(ValueError, match=f"{flag}=True needs per_leg") as error:
+        MD3QN("MlpPolicy", ToyMaskedEnv(), per_leg=False, **{flag: True})
+    assert "\n" not in str(error.value)
+
+
+def test_leg_batches_default_follows_per_leg() -> None:
+    assert MD3QN("MlpPolicy", ToyMaskedEnv(), per_leg=False).leg_batches is False
+    model = MD3QN("MlpPolicy", ToyMaskedEnv())  # the toy env carries the swing one-hot
+    assert model.per_leg is True and model.leg_batches is True and model.trains_per_leg
+
+
+def test_network_flags_are_algorithm_arguments_only() -> None:
+    with pytest.raises(ValueError, match="set per_leg as an MD3QN argument"):
+        MD3QN("MlpPolicy", ToyMaskedEnv(), policy_kwargs={"per_leg": True})

@@ -3,23 +3,29 @@
 Paper §4.4 and Algorithm 2. One class covers the family; the flags select the variant
 (see :mod:`tubeclimb.agents.variants`): ``MD3QN(dueling=False, double_q=False,
 use_masking=False, per_leg=False)`` is SB3's ``DQN`` step for step, bit for bit, given the
-same optimizer settings (MD3QN's policy defaults to the fused Adam kernel) and one environment
-(with several, the epsilon coins differ, see below).
+same ``tau``, ``train_freq`` and ``target_update_interval`` (MD3QN's defaults are the
+project's, 0.005, 1 and 1; DQN's are 1.0, 4 and 10000), the same optimizer settings (MD3QN's
+policy defaults to the fused Adam kernel) and one environment (with several, also
+``exploration_per_env=False``: the epsilon coins differ otherwise, see below). SB3's own DQN
+tests run it so, with DQN's defaults (``make sb3-suite``, ``tests/sb3_suite``).
 
 What changes against ``DQN`` and where:
 
 - acting (``predict``, ``_sample_action``): with ``use_masking`` the greedy argmax and the
   epsilon-random choice run over valid actions only, in the warm-up phase too; the epsilon
-  coin is drawn per environment (SB3 draws one for the whole batch of envs);
+  coin is drawn per environment (SB3 draws one for the whole batch of envs; so does
+  ``exploration_per_env=False``);
 - target (``next_state_values``): with ``double_q`` the online network picks the next action
   (among valid ones when masking) and the target network values it; a next state without any
   valid action is worth 0, never ``-inf``/NaN;
-- storage: with ``use_masking`` a :class:`MaskableReplayBuffer` keeps the next-state masks;
+- storage: with ``use_masking`` a :class:`MaskableReplayBuffer` (``Dict`` observations:
+  :class:`MaskableDictReplayBuffer`) keeps the next-state masks;
 - per-leg training (``per_leg`` with ``leg_batches``, the default): the paper's four networks
   are trained as four separate networks. Algorithm 2 takes a gradient step after every foot
   move; here each step trains the network of the leg that just moved, on a batch of that
   leg's own transitions (:class:`LegReplayBuffer`), and the other three get no gradient, so
-  they do not move (not even by Adam momentum). Each network sees a quarter of the gradient
+  they do not move (not even by Adam momentum), except for the hidden layers they share
+  with ``share_trunk``, which every step trains. Each network sees a quarter of the gradient
   steps, with full batches. ``leg_batches=False`` trains on mixed batches instead, each row
   through its own leg's network;
 - soft target updates: as in SB3, ``_on_step`` runs ``target <- tau * online + (1 - tau) *
@@ -75,7 +81,11 @@ SelfMD3QN = TypeVar("SelfMD3QN", bound="MD3QN")
 
 
 class MD3QN(DQN):
-    """Masked dueling double DQN with per-leg networks (all SB3 ``DQN`` arguments apply).
+    """Masked dueling double DQN with per-leg networks.
+
+    All SB3 ``DQN`` arguments apply; ``tau``, ``train_freq`` and ``target_update_interval``
+    default to the project's values (0.005, 1, 1: Algorithm 2's update after every step), not
+    DQN's (1.0, 4, 10000).
 
     :param dueling: dueling head ``V + A - mean(A)``.
     :param double_q: double-Q target (online network chooses, target network values).
@@ -88,11 +98,14 @@ class MD3QN(DQN):
         None (default): on where the observation can hold the one-hot at ``swing_slice`` (a
         flat Box bounded to [0, 1] there, :func:`~tubeclimb.agents.policies.carries_swing_onehot`),
         off elsewhere; True on any other observation is a ``ValueError``.
-    :param share_trunk: with ``per_leg``, shared hidden layers and per-leg output layers.
+    :param share_trunk: with ``per_leg``, shared hidden layers and per-leg output layers
+        (True without per-leg networks is a ``ValueError``).
     :param leg_batches: with ``per_leg``, each gradient step trains the network of the leg that
         just moved, on a batch of that leg's own transitions (Algorithm 2 updates per foot; the
-        other networks get no gradient and do not move). False: mixed batches, every row
-        through its own leg's network.
+        other legs' networks get no gradient and do not move, except the trunk they share
+        with ``share_trunk``). False: mixed batches, every row through its own leg's network.
+        None (default): True with per-leg networks, False without; True without them is a
+        ``ValueError``.
     :param swing_slice: ``(start, stop)`` of the swing-leg one-hot in the observation.
     :param mask_slice: ``(start, stop)`` of the N landability flags in a flat observation
         (TubeClimb's ``MASK_SLICE``), or None. With it, :meth:`predict` without
@@ -148,7 +161,7 @@ class MD3QN(DQN):
         use_masking: bool = True,
         per_leg: bool | None = None,
         share_trunk: bool = False,
-        leg_batches: bool = True,
+        leg_batches: bool | None = None,
         swing_slice: tuple[int, int] = DEFAULT_SWING_SLICE,
         mask_slice: tuple[int, int] | None = None,
         exploration_per_env: bool = True,
@@ -162,6 +175,8 @@ class MD3QN(DQN):
                 raise ValueError(
                     f"policy_kwargs[{key!r}]: set {key} as an MD3QN argument, not a policy kwarg"
                 )
+        if per_leg is not None:
+            _check_leg_options(per_leg, share_trunk, leg_batches)
         if exploration_decay is not None and not 0.0 < exploration_decay <= 1.0:
             raise ValueError(f"exploration_decay must be in (0, 1], got {exploration_decay}")
         if exploration_decay_unit not in ("step", "episode"):
@@ -213,7 +228,7 @@ class MD3QN(DQN):
     @property
     def trains_per_leg(self) -> bool:
         """Whether gradient steps sample one leg's transitions (``per_leg`` and ``leg_batches``)."""
-        return bool(self.per_leg) and self.leg_batches
+        return bool(self.per_leg) and bool(self.leg_batches)
 
     @property
     def variant_name(self) -> str:
@@ -226,8 +241,11 @@ class MD3QN(DQN):
         self.swing_slice = (int(self.swing_slice[0]), int(self.swing_slice[1]))
         if self.per_leg is None:
             self.per_leg = carries_swing_onehot(self.observation_space, self.swing_slice)
+            _check_leg_options(self.per_leg, self.share_trunk, self.leg_batches)
         elif self.per_leg and self.observation_space is not None:
             check_swing_slice(self.swing_slice, self.observation_space)  # before the buffers
+        if self.leg_batches is None:
+            self.leg_batches = self.per_leg
         self.mask_slice = _checked_mask_slice(
             self.mask_slice, self.observation_space, self.action_space
         )
@@ -531,6 +549,14 @@ class MD3QN(DQN):
 
 #: MD3QN flags that are also the policy's (network) options.
 HEAD_FLAGS = ("dueling", "per_leg", "share_trunk", "swing_slice")
+
+
+def _check_leg_options(per_leg: bool, share_trunk: bool, leg_batches: bool | None) -> None:
+    """``share_trunk`` and ``leg_batches`` shape the per-leg networks: meaningless without."""
+    if not per_leg:
+        for name, value in (("share_trunk", share_trunk), ("leg_batches", leg_batches)):
+            if value:
+                raise ValueError(f"{name}=True needs per_leg networks (per_leg is False here)")
 
 
 def _checked_mask_slice(
