@@ -61,11 +61,26 @@ def _model(**flags: object) -> MD3QN:
     return MD3QN("MlpPolicy", ToyMaskedEnv(), buffer_size=100, learning_starts=0, seed=0, **flags)
 
 
+def _set_linear_q(network: nn.Module, table: list[list[float]]) -> None:
+    """Make a single-network, non-dueling, hidden-layer-free Q-network output ``table[i]``
+    for the observation ``e_i`` (the i-th unit vector): weight column i is row i."""
+    out = network.q_net.out  # type: ignore[union-attr]
+    with th.no_grad():
+        out.weight.zero_()
+        out.bias.zero_()
+        out.weight[:, : len(table)] = th.tensor(table).T
+
+
 @pytest.mark.parametrize(("double_q", "use_masking"), list(EXPECTED))
 def test_next_state_values_by_hand(double_q: bool, use_masking: bool) -> None:
-    model = _model(double_q=double_q, use_masking=use_masking)
-    model.q_net, model.q_net_target = FixedQ(ONLINE), FixedQ(TARGET)
-    next_obs = th.zeros(3, 22)
+    model = _model(double_q=double_q, use_masking=use_masking, dueling=False, per_leg=False,
+                   policy_kwargs={"net_arch": []})
+    _set_linear_q(model.q_net, ONLINE)
+    _set_linear_q(model.q_net_target, TARGET)
+    next_obs = th.eye(22)[:3]
+    with th.no_grad():  # the tables are what the networks compute
+        assert model.q_net(next_obs).tolist() == ONLINE
+        assert model.q_net_target(next_obs).tolist() == TARGET
     values = model.next_state_values(next_obs, th.tensor(MASKS))
     assert values.shape == (3, 1)
     assert values.squeeze(1).tolist() == EXPECTED[(double_q, use_masking)]

@@ -128,6 +128,8 @@ class MD3QN(DQN):
         "MD3QNPolicy": MD3QNPolicy,
     }
     policy: MD3QNPolicy
+    q_net: MaskedQNetwork
+    q_net_target: MaskedQNetwork
 
     def __init__(
         self,
@@ -454,12 +456,6 @@ class MD3QN(DQN):
         """
         target, online = self.q_net_target, self.q_net if self.double_q else None
         masks = next_action_masks if self.use_masking else None
-        if not isinstance(target, MaskedQNetwork) or not isinstance(
-            online, MaskedQNetwork | None
-        ):  # stand-in networks (tests): plain calls
-            target_q = target(next_observations)
-            chooser = target_q if online is None else online(next_observations)
-            return _bootstrap(target_q, chooser, masks, lambda q, a: q.gather(1, a))
         legs = target.swing_legs_on_host(next_observations)
         if self._lazy_targets is not None and legs is not None:
             self._lazy_targets.flush(np.unique(legs))
@@ -477,10 +473,8 @@ class MD3QN(DQN):
 
         ``leg``: the swing leg of every row, when the batch is one leg's (read from the
         observations otherwise)."""
-        if isinstance(self.q_net, MaskedQNetwork):
-            legs = None if leg is None else np.full(observations.shape[0], leg)
-            return self.q_net.action_values(observations, actions, legs)
-        return th.gather(self.q_net(observations), dim=1, index=actions)
+        legs = None if leg is None else np.full(observations.shape[0], leg)
+        return self.q_net.action_values(observations, actions, legs)
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         """SB3's DQN update with :meth:`next_state_values` as the bootstrap and
