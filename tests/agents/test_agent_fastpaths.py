@@ -16,7 +16,7 @@ from toy_env import ToyMaskedEnv
 
 from tubeclimb.agents import MD3QN
 from tubeclimb.agents.masking import masked_argmax, masked_argmax_from_host
-from tubeclimb.agents.md3qn import clip_grad_norm_
+from tubeclimb.agents.torch_speed import clip_grad_norm_, set_training_flags, soft_update
 
 
 @pytest.mark.parametrize("dueling", [True, False])
@@ -70,3 +70,24 @@ def test_masked_argmax_from_host_is_masked_argmax() -> None:
     expected = masked_argmax(q, th.as_tensor(masks))
     assert th.equal(masked_argmax_from_host(q, masks), expected)
     assert th.equal(masked_argmax_from_host(q[:7], masks[:7] | True), q[:7].argmax(1))
+
+
+def test_soft_update_is_sb3_polyak_update_to_the_bit() -> None:
+    from stable_baselines3.common.utils import polyak_update
+
+    gen = th.Generator().manual_seed(0)
+    online = [th.randn(7, 5, generator=gen), th.randn(5, generator=gen)]
+    target = [th.randn(7, 5, generator=gen), th.randn(5, generator=gen)]
+    twins = [t.clone() for t in target]
+    soft_update(online, target, 0.005)
+    polyak_update(online, twins, 0.005)
+    assert all(th.equal(a, b) for a, b in zip(target, twins, strict=True))
+
+
+def test_set_training_flags_is_module_train() -> None:
+    net = nn.Sequential(nn.Linear(3, 4), nn.BatchNorm1d(4), nn.Sequential(nn.Dropout(0.5)))
+    twin = nn.Sequential(nn.Linear(3, 4), nn.BatchNorm1d(4), nn.Sequential(nn.Dropout(0.5)))
+    for mode in (False, True, False):
+        set_training_flags(list(net.modules()), mode)
+        twin.train(mode)
+        assert [m.training for m in net.modules()] == [m.training for m in twin.modules()]

@@ -75,6 +75,7 @@ from tubeclimb.agents.policies import (
     check_swing_slice,
 )
 from tubeclimb.agents.targets import LazyLegTargets
+from tubeclimb.agents.torch_speed import clip_grad_norm_, soft_update
 from tubeclimb.agents.variants import variant_name
 
 SelfMD3QN = TypeVar("SelfMD3QN", bound="MD3QN")
@@ -580,28 +581,6 @@ def _checked_mask_slice(
             f"observation (observation space: {observation_space})"
         )
     return start, stop
-
-
-def soft_update(online: list[th.Tensor], target: list[th.Tensor], tau: float) -> None:
-    """``target <- (1 - tau) * target + tau * online``, SB3's ``polyak_update`` arithmetic in
-    two multi-tensor calls instead of two calls per tensor."""
-    with th.no_grad():
-        th._foreach_mul_(target, 1.0 - tau)
-        th._foreach_add_(target, online, alpha=tau)
-
-
-def clip_grad_norm_(parameters: list[th.Tensor], max_norm: float) -> th.Tensor:
-    """``torch.nn.utils.clip_grad_norm_`` (same total norm, same scaling), without its
-    multiplication of every gradient by exactly 1 when the norm is within bounds: torch does it
-    to spare accelerators a host sync; on the CPU it is a pass over four networks' gradients."""
-    grads = [p.grad for p in parameters if p.grad is not None]
-    if not grads:
-        return th.tensor(0.0)
-    total_norm = th.nn.utils.get_total_norm(grads, 2.0)
-    # torch scales by clamp(max_norm / (total + 1e-6), max=1): skip only when that is exactly 1.
-    if not bool(max_norm / (total_norm + 1e-6) >= 1.0):
-        th.nn.utils.clip_grads_with_norm_(parameters, max_norm, total_norm)
-    return total_norm
 
 
 def _bootstrap(

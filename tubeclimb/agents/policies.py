@@ -34,6 +34,7 @@ from torch import nn
 
 from tubeclimb.agents.masking import as_mask_tensor, masked_argmax, masked_argmax_from_host
 from tubeclimb.agents.networks import LegQHead
+from tubeclimb.agents.torch_speed import first_parameter_device, set_training_flags
 
 #: Where the swing-leg one-hot sits in TubeClimb observations (``tubeclimb.env.SWING_ONEHOT``).
 DEFAULT_SWING_SLICE = (12, 16)
@@ -231,25 +232,22 @@ class MD3QNPolicy(DQNPolicy):
 
     @property
     def device(self) -> th.device:
-        """SB3's ``BaseModel.device`` (the device of the parameters) without walking the
-        parameter generator: read every acting step by ``obs_to_tensor``."""
+        """SB3's ``BaseModel.device``, read every acting step by ``obs_to_tensor``
+        (:func:`~tubeclimb.agents.torch_speed.first_parameter_device`)."""
         q_net = self._modules.get("q_net")
         if not isinstance(q_net, MaskedQNetwork):  # while the networks are being built
             return super().device
-        return next(q_net.q_net.parameters()).device
+        return first_parameter_device(q_net.q_net)
 
     def set_training_mode(self, mode: bool) -> None:
-        """DQNPolicy's (train/eval mode of the online network), without ``nn.Module.train``'s
-        recursive walk: SB3 switches modes twice per step, and four networks have many modules.
-        """
+        """DQNPolicy's (train/eval mode of the online network), through
+        :func:`~tubeclimb.agents.torch_speed.set_training_flags`: SB3 switches modes twice per
+        step, and four networks have many modules."""
         if self.training == mode and self.q_net.training == mode:
             return
         if self._online_modules is None:
             self._online_modules = list(self.q_net.modules())
-        for module in self._online_modules:
-            # What ``module.training = mode`` stores, without ``nn.Module.__setattr__``'s
-            # parameter / buffer / submodule checks (a bool is none of them).
-            module.__dict__["training"] = mode
+        set_training_flags(self._online_modules, mode)
         self.training = mode
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
