@@ -412,8 +412,7 @@ class MD3QN(DQN):
     ) -> tuple[np.ndarray, np.ndarray]:
         """Warm-up: uniform among valid actions; afterwards :meth:`predict` with the env masks."""
         masks = get_action_masks(self.env) if self.use_masking else None
-        if self.exploration_decay is not None:
-            self.exploration_rate = self._decayed_exploration_rate()
+        self._update_exploration_rate(before_acting=True)
         if self.num_timesteps < learning_starts:
             rows = [None if masks is None else masks[i] for i in range(n_envs)]
             action = np.array([sample_valid_action(self.action_space, row) for row in rows])
@@ -433,17 +432,25 @@ class MD3QN(DQN):
             else:
                 soft_update(self._online_parameters, self._target_parameters, self.tau)
             polyak_update(self.batch_norm_stats, self.batch_norm_stats_target, 1.0)
-        if self.exploration_decay is not None:
-            self.exploration_rate = self._decayed_exploration_rate()
-        else:
-            self.exploration_rate = self.exploration_schedule(self._current_progress_remaining)
+        self._update_exploration_rate()
         self.logger.record("rollout/exploration_rate", self.exploration_rate)
 
-    def _decayed_exploration_rate(self) -> float:
+    def _update_exploration_rate(self, before_acting: bool = False) -> None:
+        """Epsilon's one rule: SB3's linear schedule, or ``max(eps_min, eps_start * rate **
+        count)`` with ``exploration_decay``.
+
+        Applied after every env step (``_on_step``, as in SB3) and, ``before_acting``, for the
+        decay only: SB3 counts an episode that ends only after ``_on_step``, and a ``learn``
+        call (a resumed run) acts before its first ``_on_step``; the decayed rate is then
+        brought up to date where it is used. The linear schedule keeps SB3's timing (DQN's
+        rate before the first ``_on_step`` of a run is its initial 0)."""
+        if self.exploration_decay is None:
+            if not before_acting:
+                self.exploration_rate = self.exploration_schedule(self._current_progress_remaining)
+            return
         count = self.num_timesteps if self.exploration_decay_unit == "step" else self._episode_num
-        assert self.exploration_decay is not None
         decayed = self.exploration_initial_eps * self.exploration_decay**count
-        return float(max(self.exploration_final_eps, decayed))
+        self.exploration_rate = float(max(self.exploration_final_eps, decayed))
 
     # --------------------------------------------------------------- training
     def next_state_values(
