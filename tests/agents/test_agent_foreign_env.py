@@ -9,9 +9,11 @@ import numpy as np
 import pytest
 from grid_env import CountInvalid, MaskedGridEnv, grid_masks
 from sb3_contrib.common.maskable.evaluation import evaluate_policy as masked_evaluate_policy
+from stable_baselines3.common.callbacks import EvalCallback
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
+from toy_env import MASK_START, ToyMaskedEnv
 
 from tubeclimb.agents import MD3QN
 from tubeclimb.agents.buffers import MaskableReplayBuffer
@@ -107,3 +109,28 @@ def test_sb3_evaluate_policy_on_tubeclimb_md3qn_plays_the_masked_episodes(
     assert episodes(evaluate_policy) == masked
     model.mask_slice = None  # without the flags, SB3's evaluation plays other episodes
     assert episodes(evaluate_policy) != masked
+
+
+def test_sb3_eval_callback_scores_the_masked_agent_as_it_acts(tmp_path: Path) -> None:
+    """SB3's ``EvalCallback`` (which passes no masks) against sb3-contrib's masked evaluation
+    of the same model on the same seeded episodes; the toy env holds its flags at 16:22."""
+    model = MD3QN("MlpPolicy", ToyMaskedEnv(), mask_slice=(MASK_START, MASK_START + 6),
+                  learning_starts=100, buffer_size=2000, seed=0).learn(600)
+    model.learning_starts = 10**9  # the evaluation step below trains nothing afterwards
+
+    def eval_env() -> tuple[DummyVecEnv, ToyMaskedEnv]:
+        env = ToyMaskedEnv()
+        vec = DummyVecEnv([lambda: Monitor(env)])
+        vec.seed(7)
+        return vec, env
+
+    sb3_vec, sb3_env = eval_env()
+    callback = EvalCallback(sb3_vec, n_eval_episodes=10, eval_freq=1, verbose=0,
+                            log_path=str(tmp_path))
+    model.learn(1, callback=callback, reset_num_timesteps=False)
+    masked_vec, _ = eval_env()
+    rewards, lengths = masked_evaluate_policy(model, masked_vec, n_eval_episodes=10,
+                                              return_episode_rewards=True)
+    assert callback.evaluations_results[0] == list(rewards)
+    assert callback.evaluations_length[0] == list(lengths)
+    assert sb3_env.invalid_actions_taken == 0
