@@ -8,6 +8,8 @@ silently returning action 0 or producing ``-inf`` values that turn into NaN.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import torch as th
 from gymnasium import spaces
@@ -52,6 +54,20 @@ def target_argmax(q_values: th.Tensor, masks: th.Tensor) -> th.Tensor:
 def has_valid_action(masks: th.Tensor) -> th.Tensor:
     """(B, 1) float: 1 where the state has a valid action, 0 at dead ends."""
     return masks.any(dim=1, keepdim=True).to(th.float32)
+
+
+def bootstrap_values(
+    target_out: th.Tensor,
+    chooser: th.Tensor,
+    masks: th.Tensor | None,
+    value_of: Callable[[th.Tensor, th.Tensor], th.Tensor],
+) -> th.Tensor:
+    """``value_of(target_out, a)`` (B, 1) at the chooser's greedy (masked) action ``a``; 0 at
+    next states without a valid action (the double-Q and plain targets: ``chooser`` is the
+    online or the target network's Q-values)."""
+    if masks is None:
+        return value_of(target_out, chooser.argmax(dim=1, keepdim=True))
+    return value_of(target_out, target_argmax(chooser, masks)) * has_valid_action(masks)
 
 
 def as_mask_tensor(

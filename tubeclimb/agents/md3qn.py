@@ -44,7 +44,6 @@ What changes against ``DQN`` and where:
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any, ClassVar, Literal, TypeVar
 
 import numpy as np
@@ -54,7 +53,7 @@ from sb3_contrib.common.maskable.utils import get_action_masks, is_masking_suppo
 from stable_baselines3 import DQN
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
 from stable_baselines3.common.utils import polyak_update
 from torch.nn import functional as F
 
@@ -64,7 +63,9 @@ from tubeclimb.agents.buffers import (
     MaskableDictReplayBuffer,
     MaskableReplayBuffer,
 )
-from tubeclimb.agents.masking import has_valid_action, sample_valid_action, target_argmax
+from tubeclimb.agents.masking import bootstrap_values, sample_valid_action
+from tubeclimb.agents.next_masks import infos_with_next_masks
+from tubeclimb.agents.options import HEAD_FLAGS, check_leg_options, checked_mask_slice
 from tubeclimb.agents.policies import (
     DEFAULT_SWING_SLICE,
     MaskedQNetwork,
@@ -136,29 +137,10 @@ class MD3QN(DQN):
         self,
         policy: str | type[MD3QNPolicy],
         env: GymEnv | str,
-        learning_rate: float | Schedule = 1e-4,
-        buffer_size: int = 1_000_000,
-        learning_starts: int = 100,
-        batch_size: int = 32,
+        *,
         tau: float = 0.005,
-        gamma: float = 0.99,
         train_freq: int | tuple[int, str] = 1,
-        gradient_steps: int = 1,
-        replay_buffer_class: type[ReplayBuffer] | None = None,
-        replay_buffer_kwargs: dict[str, Any] | None = None,
-        optimize_memory_usage: bool = False,
-        n_steps: int = 1,
         target_update_interval: int = 1,
-        exploration_fraction: float = 0.1,
-        exploration_initial_eps: float = 1.0,
-        exploration_final_eps: float = 0.05,
-        max_grad_norm: float = 10,
-        stats_window_size: int = 100,
-        tensorboard_log: str | None = None,
-        policy_kwargs: dict[str, Any] | None = None,
-        verbose: int = 0,
-        seed: int | None = None,
-        device: th.device | str = "auto",
         dueling: bool = True,
         double_q: bool = True,
         use_masking: bool = True,
@@ -171,15 +153,18 @@ class MD3QN(DQN):
         exploration_decay: float | None = None,
         exploration_decay_unit: Literal["step", "episode"] = "step",
         _init_setup_model: bool = True,
+        **dqn_kwargs: Any,
     ) -> None:
-        policy_kwargs = dict(policy_kwargs or {})
+        """MD3QN's own flags, the three DQN arguments whose defaults differ, and any other
+        ``DQN`` argument by keyword (``learning_rate``, ``buffer_size``, ``policy_kwargs``...,
+        with DQN's defaults)."""
         for key in HEAD_FLAGS:
-            if key in policy_kwargs:  # the flags are set once, on the algorithm (and saved there)
+            if key in (dqn_kwargs.get("policy_kwargs") or {}):  # set once, on the algorithm
                 raise ValueError(
                     f"policy_kwargs[{key!r}]: set {key} as an MD3QN argument, not a policy kwarg"
                 )
         if per_leg is not None:
-            _check_leg_options(per_leg, share_trunk, leg_batches)
+            check_leg_options(per_leg, share_trunk, leg_batches)
         if exploration_decay is not None and not 0.0 < exploration_decay <= 1.0:
             raise ValueError(f"exploration_decay must be in (0, 1], got {exploration_decay}")
         if exploration_decay_unit not in ("step", "episode"):
@@ -189,30 +174,11 @@ class MD3QN(DQN):
         super().__init__(
             policy,
             env,
-            learning_rate=learning_rate,
-            buffer_size=buffer_size,
-            learning_starts=learning_starts,
-            batch_size=batch_size,
             tau=tau,
-            gamma=gamma,
             train_freq=train_freq,
-            gradient_steps=gradient_steps,
-            replay_buffer_class=replay_buffer_class,
-            replay_buffer_kwargs=replay_buffer_kwargs,
-            optimize_memory_usage=optimize_memory_usage,
-            n_steps=n_steps,
             target_update_interval=target_update_interval,
-            exploration_fraction=exploration_fraction,
-            exploration_initial_eps=exploration_initial_eps,
-            exploration_final_eps=exploration_final_eps,
-            max_grad_norm=max_grad_norm,
-            stats_window_size=stats_window_size,
-            tensorboard_log=tensorboard_log,
-            policy_kwargs=policy_kwargs,
-            verbose=verbose,
-            seed=seed,
-            device=device,
             _init_setup_model=False,
+            **dqn_kwargs,
         )
         self.dueling = dueling
         self.double_q = double_q
@@ -244,12 +210,12 @@ class MD3QN(DQN):
         self.swing_slice = (int(self.swing_slice[0]), int(self.swing_slice[1]))
         if self.per_leg is None:
             self.per_leg = carries_swing_onehot(self.observation_space, self.swing_slice)
-            _check_leg_options(self.per_leg, self.share_trunk, self.leg_batches)
+            check_leg_options(self.per_leg, self.share_trunk, self.leg_batches)
         elif self.per_leg and self.observation_space is not None:
             check_swing_slice(self.swing_slice, self.observation_space)  # before the buffers
         if self.leg_batches is None:
             self.leg_batches = self.per_leg
-        self.mask_slice = _checked_mask_slice(
+        self.mask_slice = checked_mask_slice(
             self.mask_slice, self.observation_space, self.action_space
         )
         # The policy's copy of the head flags (saved with it, so a policy loads alone too).
@@ -367,42 +333,18 @@ class MD3QN(DQN):
         dones: np.ndarray,
         infos: list[dict[str, Any]],
     ) -> None:
-        """SB3's ``_store_transition``; a masked buffer also gets the next-state masks.
-
-        An env that reports ``info["action_mask"]`` (TubeClimb) gives them itself. Otherwise
-        (sb3-contrib's protocol: ``action_masks()`` only) they are read after the step with
-        ``get_action_masks``: the masks of the states the envs are in now. For an env whose
-        episode just ended the vectorised env has already reset it, so the terminal state's
-        mask is gone; the flags of the terminal observation at ``mask_slice`` stand in when
-        set, all actions valid otherwise. Either is harmless where the episode terminated: a
-        terminal next state is not bootstrapped (``1 - done`` is 0), whatever its mask. After
-        a time-limit truncation SB3 does bootstrap it; all-valid then makes the target the
-        unmasked max of the next state's Q-values.
-        """
+        """SB3's ``_store_transition``; a masked buffer also gets the next-state masks: from
+        ``info["action_mask"]`` where the env reports them (TubeClimb), else from
+        ``action_masks()`` after the step (:mod:`tubeclimb.agents.next_masks`, which also says
+        what stands in for the mask of a terminal state, gone with the automatic reset)."""
         if isinstance(replay_buffer, MaskableReplayBuffer | MaskableDictReplayBuffer) and not all(
             MASK_INFO_KEY in info for info in infos
         ):
-            infos = self._infos_with_next_masks(infos, dones)
+            assert self.env is not None
+            infos = infos_with_next_masks(
+                infos, dones, get_action_masks(self.env), self.mask_slice, self._vec_normalize_env
+            )
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
-
-    def _infos_with_next_masks(
-        self, infos: list[dict[str, Any]], dones: np.ndarray
-    ) -> list[dict[str, Any]]:
-        """Copies of ``infos`` with ``info["action_mask"]`` (see :meth:`_store_transition`)."""
-        assert self.env is not None
-        current = get_action_masks(self.env).reshape(len(infos), -1).astype(bool)
-        filled = []
-        for i, info in enumerate(infos):
-            mask = current[i]
-            if dones[i]:
-                mask = np.ones_like(mask)
-                terminal = info.get("terminal_observation")
-                if self.mask_slice is not None and terminal is not None:
-                    if self._vec_normalize_env is not None:
-                        terminal = self._vec_normalize_env.unnormalize_obs(terminal)
-                    mask = np.asarray(terminal)[self.mask_slice[0] : self.mask_slice[1]] > 0.5
-            filled.append(info if MASK_INFO_KEY in info else {**info, MASK_INFO_KEY: mask})
-        return filled
 
     def _sample_action(
         self,
@@ -472,7 +414,7 @@ class MD3QN(DQN):
             chooser = target.q_net.aggregate(target_raw)
         else:
             chooser = online(next_observations, legs)
-        return _bootstrap(target_raw, chooser, masks, target.q_net.aggregate_at)
+        return bootstrap_values(target_raw, chooser, masks, target.q_net.aggregate_at)
 
     def current_q_values(
         self, observations: th.Tensor, actions: th.Tensor, leg: int | None = None
@@ -547,60 +489,6 @@ class MD3QN(DQN):
             reset_num_timesteps=reset_num_timesteps,
             progress_bar=progress_bar,
         )
-
-
-#: MD3QN flags that are also the policy's (network) options.
-HEAD_FLAGS = ("dueling", "per_leg", "share_trunk", "swing_slice")
-
-
-def _check_leg_options(per_leg: bool, share_trunk: bool, leg_batches: bool | None) -> None:
-    """``share_trunk`` and ``leg_batches`` shape the per-leg networks: meaningless without."""
-    if not per_leg:
-        for name, value in (("share_trunk", share_trunk), ("leg_batches", leg_batches)):
-            if value:
-                raise ValueError(f"{name}=True needs per_leg networks (per_leg is False here)")
-
-
-def _checked_mask_slice(
-    mask_slice: tuple[int, int] | list[int] | None,
-    observation_space: spaces.Space | None,
-    action_space: spaces.Space | None,
-) -> tuple[int, int] | None:
-    """``mask_slice`` as a tuple (saving turns it into a list), checked against the spaces."""
-    if mask_slice is None:
-        return None
-    start, stop = int(mask_slice[0]), int(mask_slice[1])
-    if observation_space is None or action_space is None:  # loading without an env
-        return start, stop
-    shape = getattr(observation_space, "shape", None)
-    n_actions = getattr(action_space, "n", None)
-    if (
-        not isinstance(observation_space, spaces.Box)
-        or not shape
-        or len(shape) != 1
-        or n_actions is None
-        or stop - start != int(n_actions)
-        or start < 0
-        or stop > shape[0]
-    ):
-        raise ValueError(
-            f"mask_slice {mask_slice} must span the {n_actions} action flags of a flat Box "
-            f"observation (observation space: {observation_space})"
-        )
-    return start, stop
-
-
-def _bootstrap(
-    target_out: th.Tensor,
-    chooser: th.Tensor,
-    masks: th.Tensor | None,
-    value_of: Callable[[th.Tensor, th.Tensor], th.Tensor],
-) -> th.Tensor:
-    """``value_of(target_out, a)`` (B, 1) at the chooser's greedy (masked) action ``a``; 0 at
-    next states without a valid action."""
-    if masks is None:
-        return value_of(target_out, chooser.argmax(dim=1, keepdim=True))
-    return value_of(target_out, target_argmax(chooser, masks)) * has_valid_action(masks)
 
 
 def _batch_size(observation: np.ndarray | dict[str, np.ndarray]) -> int:
