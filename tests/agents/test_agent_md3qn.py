@@ -53,7 +53,8 @@ def test_save_load_restores_flags_and_predictions(tmp_path: Path) -> None:
     flags = {"dueling": False, "double_q": True, "use_masking": True, "share_trunk": True,
              "leg_batches": False}
     model = MD3QN(
-        "MlpPolicy", ToyMaskedEnv(), exploration_decay=0.99, swing_slice=(12, 16), **SMALL, **flags
+        "MlpPolicy", ToyMaskedEnv(), exploration_decay=0.99, swing_slice=(12, 16),
+        mask_slice=(16, 22), exploration_per_env=False, **SMALL, **flags
     )
     model.learn(300)
     model.save(tmp_path / "m.zip")
@@ -66,9 +67,12 @@ def test_save_load_restores_flags_and_predictions(tmp_path: Path) -> None:
         "share_trunk",
         "leg_batches",
         "swing_slice",
+        "mask_slice",
+        "exploration_per_env",
         "exploration_decay",
     ):
         assert getattr(loaded, key) == getattr(model, key), key
+    assert loaded.mask_slice == (16, 22) and loaded.exploration_per_env is False
     assert loaded.variant_name == "masked_double_dqn"
     assert loaded.policy.q_net.dueling is False and loaded.policy.q_net.share_trunk is True
     rng = np.random.default_rng(0)
