@@ -174,3 +174,18 @@ def test_leg_batches_default_follows_per_leg() -> None:
 def test_network_flags_are_algorithm_arguments_only() -> None:
     with pytest.raises(ValueError, match="set per_leg as an MD3QN argument"):
         MD3QN("MlpPolicy", ToyMaskedEnv(), policy_kwargs={"per_leg": True})
+
+
+def test_a_config_with_a_rejected_flag_combination_is_a_config_error() -> None:
+    """Through the experiments' factory (what ``tubeclimb train --set`` reaches): a one-line
+    ``ConfigError`` (exit 2 on the command line), not a traceback."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from tubeclimb.config.agent import load_agent_config
+    from tubeclimb.config.base import ConfigError
+    from tubeclimb.experiments.factory import build_model
+
+    cfg = load_agent_config("md3qn", ["per_leg=false"])  # the file keeps leg_batches: true
+    with pytest.raises(ConfigError, match="leg_batches=True needs per_leg") as error:
+        build_model(cfg, DummyVecEnv([ToyMaskedEnv]), seed=0)
+    assert "\n" not in str(error.value)

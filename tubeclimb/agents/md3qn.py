@@ -53,7 +53,7 @@ from sb3_contrib.common.maskable.utils import get_action_masks, is_masking_suppo
 from stable_baselines3 import DQN
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import polyak_update
 from torch.nn import functional as F
 
@@ -85,9 +85,10 @@ SelfMD3QN = TypeVar("SelfMD3QN", bound="MD3QN")
 class MD3QN(DQN):
     """Masked dueling double DQN with per-leg networks.
 
-    All SB3 ``DQN`` arguments apply; ``tau``, ``train_freq`` and ``target_update_interval``
-    default to the project's values (0.005, 1, 1: Algorithm 2's update after every step), not
-    DQN's (1.0, 4, 10000).
+    All SB3 ``DQN`` arguments apply, restated in the signature as SB3's algorithms do (so
+    tools that read it, such as the config checks, see them); ``tau``, ``train_freq`` and
+    ``target_update_interval`` default to the project's values (0.005, 1, 1: Algorithm 2's
+    update after every step), not DQN's (1.0, 4, 10000).
 
     :param dueling: dueling head ``V + A - mean(A)``.
     :param double_q: double-Q target (online network chooses, target network values).
@@ -137,10 +138,29 @@ class MD3QN(DQN):
         self,
         policy: str | type[MD3QNPolicy],
         env: GymEnv | str,
-        *,
+        learning_rate: float | Schedule = 1e-4,
+        buffer_size: int = 1_000_000,
+        learning_starts: int = 100,
+        batch_size: int = 32,
         tau: float = 0.005,
+        gamma: float = 0.99,
         train_freq: int | tuple[int, str] = 1,
+        gradient_steps: int = 1,
+        replay_buffer_class: type[ReplayBuffer] | None = None,
+        replay_buffer_kwargs: dict[str, Any] | None = None,
+        optimize_memory_usage: bool = False,
+        n_steps: int = 1,
         target_update_interval: int = 1,
+        exploration_fraction: float = 0.1,
+        exploration_initial_eps: float = 1.0,
+        exploration_final_eps: float = 0.05,
+        max_grad_norm: float = 10,
+        stats_window_size: int = 100,
+        tensorboard_log: str | None = None,
+        policy_kwargs: dict[str, Any] | None = None,
+        verbose: int = 0,
+        seed: int | None = None,
+        device: th.device | str = "auto",
         dueling: bool = True,
         double_q: bool = True,
         use_masking: bool = True,
@@ -153,13 +173,10 @@ class MD3QN(DQN):
         exploration_decay: float | None = None,
         exploration_decay_unit: Literal["step", "episode"] = "step",
         _init_setup_model: bool = True,
-        **dqn_kwargs: Any,
     ) -> None:
-        """MD3QN's own flags, the three DQN arguments whose defaults differ, and any other
-        ``DQN`` argument by keyword (``learning_rate``, ``buffer_size``, ``policy_kwargs``...,
-        with DQN's defaults)."""
+        policy_kwargs = dict(policy_kwargs or {})
         for key in HEAD_FLAGS:
-            if key in (dqn_kwargs.get("policy_kwargs") or {}):  # set once, on the algorithm
+            if key in policy_kwargs:  # the flags are set once, on the algorithm (and saved there)
                 raise ValueError(
                     f"policy_kwargs[{key!r}]: set {key} as an MD3QN argument, not a policy kwarg"
                 )
@@ -174,11 +191,30 @@ class MD3QN(DQN):
         super().__init__(
             policy,
             env,
+            learning_rate=learning_rate,
+            buffer_size=buffer_size,
+            learning_starts=learning_starts,
+            batch_size=batch_size,
             tau=tau,
+            gamma=gamma,
             train_freq=train_freq,
+            gradient_steps=gradient_steps,
+            replay_buffer_class=replay_buffer_class,
+            replay_buffer_kwargs=replay_buffer_kwargs,
+            optimize_memory_usage=optimize_memory_usage,
+            n_steps=n_steps,
             target_update_interval=target_update_interval,
+            exploration_fraction=exploration_fraction,
+            exploration_initial_eps=exploration_initial_eps,
+            exploration_final_eps=exploration_final_eps,
+            max_grad_norm=max_grad_norm,
+            stats_window_size=stats_window_size,
+            tensorboard_log=tensorboard_log,
+            policy_kwargs=policy_kwargs,
+            verbose=verbose,
+            seed=seed,
+            device=device,
             _init_setup_model=False,
-            **dqn_kwargs,
         )
         self.dueling = dueling
         self.double_q = double_q

@@ -11,6 +11,7 @@ from torch import nn
 
 from tubeclimb.agents import MD3QN
 from tubeclimb.config.agent import AgentConfig, DQNFamilyConfig
+from tubeclimb.config.base import ConfigError
 from tubeclimb.env import MASK_START, SWING_ONEHOT
 
 ACTIVATIONS: dict[str, type[nn.Module]] = {
@@ -39,17 +40,22 @@ def build_model(
     policy_kwargs = {"net_arch": list(cfg.net_arch), "activation_fn": ACTIVATIONS[cfg.activation]}
     log = None if tensorboard_log is None else str(tensorboard_log)
     if isinstance(cfg, DQNFamilyConfig):
-        return MD3QN(
-            "MlpPolicy",
-            env,
-            policy_kwargs=policy_kwargs,
-            swing_slice=(SWING_ONEHOT.start, SWING_ONEHOT.stop),
-            mask_slice=(MASK_START, MASK_START + int(env.action_space.n)),  # type: ignore[attr-defined]
-            seed=seed,
-            tensorboard_log=log,
-            verbose=verbose,
-            **cfg.sb3_kwargs(),
-        )
+        n_actions = getattr(env.action_space, "n", None)  # TubeClimb: the N flags' count
+        mask_slice = None if n_actions is None else (MASK_START, MASK_START + int(n_actions))
+        try:
+            return MD3QN(
+                "MlpPolicy",
+                env,
+                policy_kwargs=policy_kwargs,
+                swing_slice=(SWING_ONEHOT.start, SWING_ONEHOT.stop),
+                mask_slice=mask_slice,
+                seed=seed,
+                tensorboard_log=log,
+                verbose=verbose,
+                **cfg.sb3_kwargs(),
+            )
+        except ValueError as exc:  # a flag combination MD3QN rejects, or an env it cannot use
+            raise ConfigError(f"agent config: {exc}") from exc
     return MaskablePPO(
         "MlpPolicy",
         env,
