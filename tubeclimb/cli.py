@@ -4,8 +4,11 @@
 ``tubeclimb train --resume runs/md3qn/square_patch_0 [--timesteps T]``
 ``tubeclimb evaluate runs/md3qn/square_patch_0 [--episodes N] [--model best|final|last]``
 
-A mistake in the input (unknown agent or key, bad value, missing run folder) prints one line
-to stderr and exits with status 2, without a traceback.
+A mistake in the input (unknown agent or key, bad value, missing run folder, a damaged model
+or checkpoint, an environment the agent cannot use) prints one line to stderr and exits with
+status 2, without a traceback. Training that fails once started (non-finite loss or weights,
+an error in the environment) saves a checkpoint and exits with 1; Ctrl-C and SIGTERM save a
+checkpoint and exit with 130 and 143.
 """
 
 from __future__ import annotations
@@ -13,21 +16,33 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import NoReturn
 
 from tubeclimb.config.base import ConfigError
+
+#: What a new run uses when ``--agent``, ``--env`` or ``--seed`` is not given.
+DEFAULTS = {"agent": "md3qn", "env": "square_patch", "seed": 0}
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with its usage errors as the one line every other input error is."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="tubeclimb", description="Train and evaluate gait planners on tube-sheet tasks."
     )
-    commands = parser.add_subparsers(dest="command", required=True)
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     train = commands.add_parser("train", help="train an agent; writes runs/<agent>/<env>_<seed>/")
-    train.add_argument("--agent", default="md3qn", help="agents/<name>.yaml or a path (md3qn)")
-    train.add_argument("--env", default="square_patch", help="task name, task YAML or gym id")
-    train.add_argument("--seed", type=int, default=0, help="random seed; also names the run")
+    # No argparse defaults: --resume must tell whether they were given (see DEFAULTS).
+    train.add_argument("--agent", help="agents/<name>.yaml or a path (default: md3qn)")
+    train.add_argument("--env", help="task name, task YAML or gym id (default: square_patch)")
+    train.add_argument("--seed", type=int, help="random seed in [0, 2**32-1]; names the run (0)")
     train.add_argument("--timesteps", type=int, help="training budget (env steps), overrides")
     train.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key"
@@ -53,23 +68,36 @@ def main(argv: list[str] | None = None) -> int:
             return _train(args)
         return _evaluate(args)
     except ConfigError as exc:
-        print(f"tubeclimb: error: {exc}", file=sys.stderr)
+        print(f"tubeclimb: error: {_one_line(str(exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:  # outside training (which saves a checkpoint first)
         print("tubeclimb: interrupted", file=sys.stderr)
         return 130
 
 
-def _train(args: argparse.Namespace) -> int:
-    from tubeclimb.experiments.train import TrainingInterrupted, train
+def _one_line(text: str) -> str:
+    return " ".join(text.split("\n"))
 
-    if args.resume is not None and args.set:
-        raise ConfigError("--set cannot change a run being resumed (its config.yml is fixed)")
+
+def _train(args: argparse.Namespace) -> int:
+    from tubeclimb.experiments.train import TrainingFailed, TrainingInterrupted, train
+
+    if args.resume is not None:
+        given = [f"--{name}" for name in DEFAULTS if getattr(args, name) is not None]
+        if args.set:
+            given.append("--set")
+        if given:
+            raise ConfigError(
+                f"{', '.join(given)} cannot change a run being resumed "
+                f"(its config.yml is fixed; only --timesteps can raise the budget)"
+            )
+    settings = {name: getattr(args, name) for name in DEFAULTS}
+    settings = {k: DEFAULTS[k] if v is None else v for k, v in settings.items()}
     try:
         result = train(
-            agent=args.agent,
-            env=args.env,
-            seed=args.seed,
+            agent=settings["agent"],
+            env=settings["env"],
+            seed=settings["seed"],
             timesteps=args.timesteps,
             overrides=args.set,
             resume=args.resume,
@@ -79,7 +107,10 @@ def _train(args: argparse.Namespace) -> int:
         )
     except TrainingInterrupted as exc:
         print(f"tubeclimb: {exc}", file=sys.stderr)
-        return 130
+        return 128 + int(exc.signum)
+    except TrainingFailed as exc:
+        print(f"tubeclimb: error: {_one_line(str(exc))}", file=sys.stderr)
+        return 1
     print(f"trained {result.num_timesteps} steps; run folder: {result.run_dir}")
     return 0
 
@@ -93,7 +124,8 @@ def _evaluate(args: argparse.Namespace) -> int:
         f"{args.run_dir} ({args.model} model) on {result.env_name}, {len(result.episodes)} episodes"
     )
     print(format_table(result.summary, title))
-    print(f"saved {Path(args.run_dir) / 'evaluation.json'} and evaluation.csv")
+    if result.saved_as is not None:
+        print(f"saved {result.saved_as} and {result.saved_as.with_suffix('.csv').name}")
     return 0
 
 

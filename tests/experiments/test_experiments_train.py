@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import csv
 import json
+import os
+import signal
 from pathlib import Path
 
 import numpy as np
@@ -49,7 +51,7 @@ def test_train_writes_the_run_folder_and_resume_continues(runs_root: Path) -> No
         assert data["success_rate"].shape == (2,)
         assert np.allclose(data["success_rate"], data["successes"].mean(axis=1))
     rows_before = _monitor_rows(run)
-    assert json.loads((run / "checkpoints" / "last.json").read_text())["num_timesteps"] == 400
+    assert json.loads((run / "checkpoints" / "manifest.json").read_text())["num_timesteps"] == 400
 
     resumed = train("ignored", "ignored", resume=run, timesteps=600, progress_bar=False)
     assert resumed.num_timesteps == 600
@@ -68,14 +70,14 @@ def test_interrupt_saves_a_checkpoint_that_resumes(
 
     def interrupt_at_250(self: callbacks_module.EpisodeMetricsCallback) -> bool:
         if self.num_timesteps == 250:
-            raise KeyboardInterrupt
+            os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C
         return original(self)
 
     monkeypatch.setattr(callbacks_module.EpisodeMetricsCallback, "_on_step", interrupt_at_250)
     with pytest.raises(TrainingInterrupted) as info:
         train("md3qn", TOY_ID, seed=1, timesteps=400, overrides=FAST, progress_bar=False)
     run = info.value.run
-    assert json.loads((run / "checkpoints" / "last.json").read_text())["num_timesteps"] == 250
+    assert json.loads((run / "checkpoints" / "manifest.json").read_text())["num_timesteps"] == 250
     monkeypatch.setattr(callbacks_module.EpisodeMetricsCallback, "_on_step", original)
     assert train("x", "x", resume=run, progress_bar=False).num_timesteps == 400
 

@@ -4,14 +4,18 @@
 - :class:`FixedCasesEvalCallback`: sb3-contrib's ``MaskableEvalCallback`` on the task's fixed
   evaluation episodes, with ``eval/<metric>`` and the metrics saved in ``evaluations.npz``
   next to SB3's arrays; it can continue the arrays of an interrupted run.
-- :class:`CheckpointCallback`: the latest model and replay buffer, for ``--resume``.
+- :class:`CheckpointCallback`: the checkpoint (:mod:`tubeclimb.experiments.checkpoint`) every
+  ``checkpoint_freq`` steps, saved where model and replay buffer agree; it also honours stop
+  requests (:mod:`tubeclimb.experiments.stopping`) and stops training that diverges.
+
+Both scheduled callbacks count env steps from the start of the run, not of the process: a
+resumed run evaluates and saves at the same steps as one that was never interrupted.
 """
 
 from __future__ import annotations
 
-import json
-import os
 from collections import deque
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +26,14 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import VecEnv
 
+from tubeclimb.experiments.checkpoint import save_checkpoint
 from tubeclimb.experiments.metrics import METRICS, summarize
+from tubeclimb.experiments.stopping import (
+    StopRequested,
+    StopRequests,
+    TrainingDiverged,
+    non_finite_reason,
+)
 
 #: Info key of the per-episode metrics the environment reports at an episode's end.
 EPISODE_METRICS_KEY = "episode_metrics"
@@ -62,7 +73,9 @@ class FixedCasesEvalCallback(MaskableEvalCallback):
         log_dir: Path,
         use_masking: bool = True,
         verbose: int = 0,
+        snapshot: Callable[[BaseAlgorithm], None] | None = None,
     ) -> None:
+        """``snapshot(model)``: called before each evaluation is logged (the top view)."""
         super().__init__(
             eval_env,
             n_eval_episodes=n_eval_episodes,
@@ -76,28 +89,34 @@ class FixedCasesEvalCallback(MaskableEvalCallback):
         )
         self.metric_history: dict[str, list[float]] = {key: [] for key in METRICS}
         self._episodes: list[dict[str, Any]] = []
+        self.snapshot = snapshot
 
-    def restore(self, npz_file: Path) -> None:
-        """Continue the arrays (and the best score) of an earlier run's ``evaluations.npz``."""
-        if not npz_file.is_file():
+    def restore(self, npz_file: Path | None, up_to: int) -> None:
+        """Continue the arrays (and the best score) of an earlier run's ``evaluations.npz``,
+        keeping the evaluations of steps ``<= up_to`` (the checkpoint's)."""
+        if npz_file is None or not npz_file.is_file():
             return
-        with np.load(npz_file) as data:
-            self.evaluations_timesteps = data["timesteps"].tolist()
-            self.evaluations_results = data["results"].tolist()
-            self.evaluations_length = data["ep_lengths"].tolist()
+        with np.load(npz_file, allow_pickle=False) as data:
+            keep = int(np.sum(data["timesteps"] <= up_to))
+            self.evaluations_timesteps = data["timesteps"][:keep].tolist()
+            self.evaluations_results = data["results"][:keep].tolist()
+            self.evaluations_length = data["ep_lengths"][:keep].tolist()
             if "successes" in data:
-                self.evaluations_successes = data["successes"].tolist()
+                self.evaluations_successes = data["successes"][:keep].tolist()
             for key in METRICS:
                 if key in data:
-                    self.metric_history[key] = data[key].tolist()
+                    self.metric_history[key] = data[key][:keep].tolist()
         if self.evaluations_results:
             self.best_mean_reward = float(max(np.mean(r) for r in self.evaluations_results))
+            self.last_mean_reward = float(np.mean(self.evaluations_results[-1]))
 
     def _on_step(self) -> bool:
         due = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
         if due:
             self._episodes = []
             self.eval_env.env_method("restart_cases")
+            if self.snapshot is not None:
+                self.snapshot(self.model)
         result = super()._on_step()
         if due and self.log_path is not None:
             self._save_with_metrics()
@@ -127,34 +146,121 @@ class FixedCasesEvalCallback(MaskableEvalCallback):
         np.savez(self.log_path, **arrays)
 
 
-def save_checkpoint(model: BaseAlgorithm, folder: Path) -> Path:
-    """Write ``last_model.zip`` (+ ``last_replay_buffer.pkl``) and ``last.json`` atomically.
-
-    Files are written under temporary names and renamed, so an interrupt during a save never
-    leaves a half-written checkpoint behind.
-    """
-    folder.mkdir(parents=True, exist_ok=True)
-    model_file = folder / "last_model.zip"
-    model.save(folder / "last_model.tmp.zip")
-    os.replace(folder / "last_model.tmp.zip", model_file)
-    if isinstance(model, OffPolicyAlgorithm) and model.replay_buffer is not None:
-        model.save_replay_buffer(folder / "last_replay_buffer.tmp.pkl")
-        os.replace(folder / "last_replay_buffer.tmp.pkl", folder / "last_replay_buffer.pkl")
-    meta = {"num_timesteps": int(model.num_timesteps), "episodes": int(model._episode_num)}
-    (folder / "last.tmp.json").write_text(json.dumps(meta), encoding="utf-8")
-    os.replace(folder / "last.tmp.json", folder / "last.json")
-    return model_file
-
-
 class CheckpointCallback(BaseCallback):
-    """Saves :func:`save_checkpoint` every ``save_freq`` callback calls (one per env.step)."""
+    """The checkpoint every ``save_freq`` callback calls (one per ``env.step``), saved where
+    the model and its replay buffer agree.
 
-    def __init__(self, save_freq: int, folder: Path) -> None:
+    SB3 calls ``on_step`` after counting step ``t`` but before storing its transition and
+    training on it. So the periodic save made there (the moment SB3's own checkpoint callback
+    saves) records the state after step ``t - n_envs``: model, step count, epsilon, episode
+    count, replay buffer and monitor logs as they were once that step was stored and trained
+    on. :attr:`consistent_step` is that step, which :meth:`save_now` records after an error cut
+    a step short. At the next ``on_rollout_start`` (the previous step stored and trained on),
+    a stop request (SIGINT, SIGTERM) saves and raises :class:`StopRequested`, and a non-finite
+    loss or parameter saves and raises :class:`TrainingDiverged`. An on-policy model keeps no
+    replay buffer: its state is consistent at any step.
+    """
+
+    def __init__(self, save_freq: int, folder: Path, run_path: Path, stops: StopRequests) -> None:
         super().__init__()
         self.save_freq = save_freq
         self.folder = folder
+        self.run_path = run_path
+        self.stops = stops
+        self.consistent_step: int | None = None
+        self.saved_step: int | None = None
+        #: Byte length of each monitor CSV once :attr:`consistent_step` was logged, and once
+        #: the step being taken was.
+        self._monitor_bytes: dict[str, int] = {}
+        self._bytes_at_step: dict[str, int] = {}
+
+    @property
+    def _off_policy(self) -> bool:
+        return isinstance(self.model, OffPolicyAlgorithm)
+
+    def _on_training_start(self) -> None:
+        self._mark_consistent()
+
+    def _mark_consistent(self) -> None:
+        self.consistent_step = int(self.model.num_timesteps)
+        self._monitor_bytes = self._bytes_at_step = monitor_bytes(self.run_path)
 
     def _on_step(self) -> bool:
+        if self._off_policy:  # the previous step is stored; this one is not yet
+            self.consistent_step = int(self.model.num_timesteps) - self.model.n_envs
+            self._monitor_bytes = self._bytes_at_step
+            self._bytes_at_step = monitor_bytes(self.run_path)  # with this step's episodes
+        else:
+            self._mark_consistent()
         if self.n_calls % self.save_freq == 0:
-            save_checkpoint(self.model, self.folder)
+            self.save_now()
+        if not self._off_policy:
+            self._safe_point()
+        return True
+
+    def _on_rollout_end(self) -> None:
+        if self._off_policy:  # every transition of the rollout is stored
+            self._mark_consistent()
+
+    def _on_rollout_start(self) -> None:
+        if self._off_policy:  # ... and trained on
+            self._safe_point()
+
+    def _safe_point(self) -> None:
+        reason = non_finite_reason(_last_loss(self.model), list(self.model.policy.parameters()))
+        if self.stops.requested or reason:
+            self.save_now()
+        if reason:
+            raise TrainingDiverged(f"{reason} at step {self.model.num_timesteps}")
+        if self.stops.signum is not None:
+            raise StopRequested(self.stops.signum)
+
+    def save_now(self) -> int:
+        """Save the checkpoint of :attr:`consistent_step`; returns that step.
+
+        The model's step count reads :attr:`consistent_step` while it is saved; training
+        cut short by an error keeps it (the step that was not stored is not counted)."""
+        model = self.model
+        counted = int(model.num_timesteps)
+        step = counted if self.consistent_step is None else min(counted, self.consistent_step)
+        if step != self.saved_step:
+            model.num_timesteps = step
+            try:
+                with self.stops.saving_section():
+                    save_checkpoint(model, self.folder, self.run_path, self._monitor_bytes)
+            finally:
+                model.num_timesteps = counted
+            self.saved_step = step
+        return step
+
+
+def monitor_bytes(run_path: Path) -> dict[str, int]:
+    """Byte length of each monitor CSV of the run (what a resume cuts them back to)."""
+    return {p.name: p.stat().st_size for p in sorted(run_path.glob("*.monitor.csv"))}
+
+
+def _last_loss(model: BaseAlgorithm) -> float | None:
+    """The loss of the latest gradient step (SB3 keeps it in the logger until the next dump)."""
+    value = model.logger.name_to_value.get("train/loss") if model.logger is not None else None
+    return None if value is None else float(value)
+
+
+class CommitCallback(BaseCallback):
+    """Runs ``commit()`` when training actually starts (see :mod:`tubeclimb.experiments.train`):
+    until then a failing command leaves the run folder as it was. A stop requested before
+    that point ends the command without committing."""
+
+    def __init__(self, commit: Callable[[], None], stops: StopRequests) -> None:
+        super().__init__()
+        self.commit = commit
+        self.stops = stops
+        self.committed = False
+
+    def _on_training_start(self) -> None:
+        if self.stops.signum is not None:
+            raise StopRequested(self.stops.signum)
+        self.commit()
+        self.committed = True
+
+    def _on_step(self) -> bool:
         return True

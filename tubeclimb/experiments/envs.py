@@ -19,8 +19,8 @@ import gymnasium as gym
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
-from tubeclimb.config.base import ConfigError
-from tubeclimb.config.task import load_task
+from tubeclimb.config.base import ConfigError, validate
+from tubeclimb.config.task import TaskConfig, load_task
 
 #: The per-episode metrics the monitor CSV keeps next to reward and length.
 MONITOR_KEYWORDS = ("is_success", "termination_reason")
@@ -32,22 +32,33 @@ DEFAULT_EVAL_EPISODES = 10
 
 @dataclass(frozen=True)
 class EnvTarget:
-    """A resolved ``--env``: a TubeClimb task file or a plain gymnasium id."""
+    """A resolved ``--env``: a TubeClimb task (file, or the copy a run folder keeps) or a plain
+    gymnasium id.
+
+    ``task`` is the resolved task a run folder stored in ``config.yml``: when set, it is what
+    the environment is built from, so editing the task file after training changes neither
+    the evaluation nor a resume (``task_path`` then only records where it came from).
+    """
 
     name: str
     task_path: Path | None = None
     gym_id: str | None = None
+    task: TaskConfig | None = None
 
-    def make(self, max_steps: int | None = None) -> gym.Env:
+    def make(self, max_steps: int | None = None, render_mode: str | None = None) -> gym.Env:
         """A fresh environment; ``max_steps`` overrides a task's step limit (training only)."""
-        if self.task_path is not None:
+        if self.task is not None or self.task_path is not None:
             from tubeclimb.env import TubeClimbEnv
 
-            if max_steps is None:
-                return TubeClimbEnv(self.task_path)
-            task, _ = load_task(self.task_path)
-            termination = task.termination.model_copy(update={"max_steps": max_steps})
-            return TubeClimbEnv(task.model_copy(update={"termination": termination}))
+            task = self.task if self.task is not None else None
+            if max_steps is None and task is None:
+                return TubeClimbEnv(self.task_path, render_mode=render_mode)
+            if task is None:
+                task, _ = load_task(self.task_path)  # type: ignore[arg-type]
+            if max_steps is not None:
+                termination = task.termination.model_copy(update={"max_steps": max_steps})
+                task = task.model_copy(update={"termination": termination})
+            return TubeClimbEnv(task, render_mode=render_mode)
         assert self.gym_id is not None
         env = gym.make(self.gym_id)
         if max_steps is not None:
@@ -55,20 +66,29 @@ class EnvTarget:
         return env
 
     def as_dict(self) -> dict[str, Any]:
-        """Plain values for ``config.yml``."""
+        """Plain values for ``config.yml`` (the task itself is stored beside, as ``task``)."""
         return {
             "name": self.name,
             "task_path": None if self.task_path is None else str(self.task_path),
             "gym_id": self.gym_id,
         }
 
+    def resolved_task(self) -> TaskConfig | None:
+        """The task this target plays (read from its file unless already stored)."""
+        if self.task is not None or self.task_path is None:
+            return self.task
+        return load_task(self.task_path)[0]
+
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> EnvTarget:
-        task = data.get("task_path")
+    def from_dict(cls, data: dict[str, Any], task: dict[str, Any] | None = None,
+                  source: str = "config.yml") -> EnvTarget:
+        """The target stored in a run folder; ``task``: its stored task (validated again)."""
+        path = data.get("task_path")
         return cls(
             name=data["name"],
-            task_path=None if task is None else Path(task),
+            task_path=None if path is None else Path(path),
             gym_id=data.get("gym_id"),
+            task=None if task is None else validate(TaskConfig, task, f"{source}: task"),
         )
 
 

@@ -2,8 +2,12 @@
 
 The model (best, final or last checkpoint) plays the task's fixed evaluation episodes
 deterministically, masked when the agent is (an unmasked agent is scored as it acts, invalid
-actions included). Results go to ``evaluation.json`` (summary, definitions, settings) and
-``evaluation.csv`` (one row per episode) in the run folder.
+actions included). The task and agent are the ones stored in the run's ``config.yml``, so
+editing a task file after training does not change the score. Results go to
+``evaluation.json`` (summary, definitions, settings) and ``evaluation.csv`` (one row per
+episode) in the run folder; ``--env OTHER`` writes ``evaluation_<OTHER>.json`` / ``.csv``
+beside them instead. The model file is loaded without unpickling anything
+(:mod:`tubeclimb.experiments.model_io`).
 """
 
 from __future__ import annotations
@@ -16,18 +20,26 @@ from typing import Any
 
 import torch as th
 from sb3_contrib.common.maskable.evaluation import evaluate_policy
+from stable_baselines3.common.vec_env import VecEnv
 
+from tubeclimb.config.agent import AgentConfig
 from tubeclimb.config.base import ConfigError
 from tubeclimb.experiments.callbacks import EPISODE_METRICS_KEY
-from tubeclimb.experiments.envs import DEFAULT_EVAL_EPISODES, make_eval_env, resolve_env
-from tubeclimb.experiments.factory import load_model
+from tubeclimb.experiments.checkpoint import read_checkpoint
+from tubeclimb.experiments.envs import (
+    DEFAULT_EVAL_EPISODES,
+    EnvTarget,
+    make_eval_env,
+    resolve_env,
+)
 from tubeclimb.experiments.metrics import METRICS, summarize
+from tubeclimb.experiments.model_io import load_model_file
 from tubeclimb.experiments.run_dir import RunDir
 
 MODEL_FILES = {
     "best": "best_model.zip",
     "final": "final_model.zip",
-    "last": "checkpoints/last_model.zip",
+    "last": "the latest checkpoint",
 }
 
 
@@ -39,6 +51,7 @@ class Evaluation:
     episodes: list[dict[str, Any]]
     model_file: Path
     env_name: str
+    saved_as: Path | None = None
 
 
 def evaluate_run(
@@ -56,6 +69,23 @@ def evaluate_run(
         target = resolve_env(env)
     model_file = _model_file(run, which)
     eval_env = make_eval_env(target)
+    try:
+        return _evaluate(run, cfg, target, model_file, eval_env, episodes, which, env, save)
+    finally:
+        eval_env.close()
+
+
+def _evaluate(
+    run: RunDir,
+    cfg: AgentConfig,
+    target: EnvTarget,
+    model_file: Path,
+    eval_env: VecEnv,
+    episodes: int | None,
+    which: str,
+    env: str | None,
+    save: bool,
+) -> Evaluation:
     n_cases = eval_env.get_attr("n_cases")[0]
     count = episodes if episodes is not None else (n_cases or DEFAULT_EVAL_EPISODES)
     if count <= 0:
@@ -65,7 +95,7 @@ def evaluate_run(
             f"--episodes {count}: {target.name} has {n_cases} fixed evaluation episodes "
             "(raise evaluation.count in the task file for more)"
         )
-    model = load_model(cfg, model_file)
+    model = load_model_file(cfg, model_file, eval_env, target.name)
     rows: list[dict[str, Any]] = []
 
     def record(local: dict[str, Any], _: dict[str, Any]) -> None:
@@ -80,23 +110,27 @@ def evaluate_run(
     evaluate_policy(
         model, eval_env, n_eval_episodes=count, callback=record, use_masking=masked, warn=False
     )
-    eval_env.close()
     result = Evaluation(summarize(rows), rows, model_file, target.name)
     if save:
-        _save(run, result, which, masked)
+        stem = "evaluation" if env is None else f"evaluation_{target.name}"
+        _save(run, result, which, masked, stem)
+        result = Evaluation(result.summary, rows, model_file, target.name,
+                            run.path / f"{stem}.json")
     return result
 
 
 def _model_file(run: RunDir, which: str) -> Path:
     if which not in MODEL_FILES:
         raise ConfigError(f"--model {which}: must be one of {', '.join(MODEL_FILES)}")
+    if which == "last":
+        return read_checkpoint(run.checkpoints).model_file
     path = run.path / MODEL_FILES[which]
     if not path.is_file():
         raise ConfigError(f"{run.path}: no {which} model ({path.name} missing)")
     return path
 
 
-def _save(run: RunDir, result: Evaluation, which: str, masked: bool) -> None:
+def _save(run: RunDir, result: Evaluation, which: str, masked: bool, stem: str) -> None:
     summary = {
         "env": result.env_name,
         "model": which,
@@ -106,11 +140,11 @@ def _save(run: RunDir, result: Evaluation, which: str, masked: bool) -> None:
         "metrics": result.summary,
         "definitions": METRICS,
     }
-    (run.path / "evaluation.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
+    (run.path / f"{stem}.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
     keys: list[str] = []
     for row in result.episodes:
         keys += [k for k in row if k not in keys]
-    with (run.path / "evaluation.csv").open("w", newline="", encoding="utf-8") as handle:
+    with (run.path / f"{stem}.csv").open("w", newline="", encoding="utf-8") as handle:
         writer = csv.DictWriter(handle, fieldnames=keys)
         writer.writeheader()
         writer.writerows(result.episodes)

@@ -29,7 +29,7 @@ def algorithm_class(cfg: AgentConfig) -> type[BaseAlgorithm]:
 def build_model(
     cfg: AgentConfig,
     env: VecEnv,
-    seed: int,
+    seed: int | None,
     tensorboard_log: Path | None = None,
     verbose: int = 0,
 ) -> BaseAlgorithm:

@@ -6,17 +6,26 @@ A run folder holds (RL-Zoo style):
 - ``args.yml``: the command-line arguments; ``command.txt``: the command as typed;
 - ``meta.yml``: seed, git commit (and whether the tree had changes), package versions;
 - ``0.monitor.csv``: training episodes; ``evaluations.npz``: the periodic evaluations;
-- ``best_model.zip``, ``final_model.zip``, ``checkpoints/`` (latest model + replay buffer);
-- ``<agent>_1/``: TensorBoard events; ``evaluation.json`` / ``.csv`` from ``tubeclimb evaluate``.
+- ``best_model.zip``, ``final_model.zip``, ``checkpoints/``
+  (:mod:`tubeclimb.experiments.checkpoint`);
+- ``<agent>_1/``: TensorBoard events; ``evaluation.json`` / ``.csv`` from ``tubeclimb evaluate``
+  (``evaluation_<env>.json`` / ``.csv`` for ``evaluate --env <env>``).
+
+A new folder is prepared by :func:`prepare_run_folder`: ``--overwrite`` first moves the previous
+run aside (nothing of it stays in the folder), and until training actually starts the
+preparation can be undone, so a command that fails leaves the folder as it was.
 """
 
 from __future__ import annotations
 
+import os
 import platform
 import shlex
+import shutil
 import subprocess
 import sys
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -45,16 +54,6 @@ class RunDir:
         return self.path / CONFIG_FILE
 
     @classmethod
-    def create(cls, path: Path, overwrite: bool = False) -> RunDir:
-        """A new run folder; an existing non-empty one is an error unless ``overwrite``."""
-        if path.exists() and any(path.iterdir()) and not overwrite:
-            raise ConfigError(
-                f"{path}: run folder exists; continue it with --resume {path} or pass --overwrite"
-            )
-        path.mkdir(parents=True, exist_ok=True)
-        return cls(path)
-
-    @classmethod
     def open(cls, path: Path) -> RunDir:
         """An existing run folder (one-line error when it is not one)."""
         run = cls(Path(path))
@@ -77,10 +76,8 @@ class RunDir:
             "env": target.as_dict(),
             "seed": seed,
         }
-        if target.task_path is not None:
-            from tubeclimb.config.task import load_task
-
-            task, _ = load_task(target.task_path)
+        task = target.resolved_task()
+        if task is not None:
             config["task"] = task.model_dump(mode="json")
         _write_yaml(self.config_file, config)
         _write_yaml(self.path / "args.yml", {k: _plain(v) for k, v in args.items()})
@@ -89,24 +86,70 @@ class RunDir:
         _write_yaml(self.path / "meta.yml", run_metadata(seed))
 
     def settings(self) -> tuple[str, AgentConfig, EnvTarget, int]:
-        """Agent name, agent config, environment and seed stored in ``config.yml``."""
+        """Agent name, agent config, environment (with its stored task) and seed of
+        ``config.yml``: what resume and evaluate use, whatever the files say today."""
         data = load_yaml(self.config_file)
+        source = str(self.config_file)
         try:
-            agent = apply_overrides(data["agent"], {}, f"{self.config_file}: agent")
+            agent = apply_overrides(data["agent"], {}, f"{source}: agent")
             return (
                 str(data["agent_name"]),
                 agent,
-                EnvTarget.from_dict(data["env"]),
+                EnvTarget.from_dict(data["env"], data.get("task"), source),
                 int(data["seed"]),
             )
-        except KeyError as exc:
-            raise ConfigError(f"{self.config_file}: missing key {exc.args[0]!r}") from None
+        except (KeyError, TypeError, AttributeError) as exc:
+            raise ConfigError(f"{source}: not a run config ({type(exc).__name__}: {exc})") from None
 
     def update_total_timesteps(self, total: int) -> None:
         """Record a new training budget (``--resume --timesteps T``) in ``config.yml``."""
         data = load_yaml(self.config_file)
         data["agent"]["total_timesteps"] = int(total)
         _write_yaml(self.config_file, data)
+
+
+@dataclass
+class PreparedRun:
+    """A run folder set up for a command, with how to keep or undo that set-up."""
+
+    run: RunDir
+    commit: Callable[[], None] = lambda: None
+    abort: Callable[[], None] = lambda: None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def prepare_run_folder(path: Path, overwrite: bool) -> PreparedRun:
+    """An empty folder at ``path`` for a new run.
+
+    An existing non-empty folder is an error unless ``overwrite``; then it is renamed to a
+    hidden sibling, deleted by ``commit()`` (training started) or put back by ``abort()``.
+    ``abort()`` also removes the new folder and the parents this call created.
+    """
+    if path.exists() and any(path.iterdir()) and not overwrite:
+        raise ConfigError(
+            f"{path}: run folder exists; continue it with --resume {path} or pass --overwrite"
+        )
+    missing = [p for p in [path, *path.parents] if not p.exists()]
+    backup: Path | None = None
+    if path.exists():
+        backup = path.with_name(f".{path.name}.previous")
+        shutil.rmtree(backup, ignore_errors=True)
+        os.replace(path, backup)
+    path.mkdir(parents=True)
+
+    def commit() -> None:
+        if backup is not None:
+            shutil.rmtree(backup, ignore_errors=True)
+
+    def abort() -> None:
+        shutil.rmtree(path, ignore_errors=True)
+        if backup is not None:
+            os.replace(backup, path)
+        for folder in missing[1:]:
+            if folder.exists() and not any(folder.iterdir()):
+                folder.rmdir()
+
+    return PreparedRun(RunDir(path), commit, abort)
 
 
 def run_metadata(seed: int) -> dict[str, Any]:
@@ -149,4 +192,7 @@ def _plain(value: Any) -> Any:
 
 
 def _write_yaml(path: Path, data: dict[str, Any]) -> None:
-    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    """Write through a temporary file and a rename: never a half-written file."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    os.replace(tmp, path)
