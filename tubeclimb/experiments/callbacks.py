@@ -211,7 +211,7 @@ class CheckpointCallback(BaseCallback):
         if self.stops.requested or reason:
             self.save_now()
         if reason:
-            raise TrainingDiverged(f"{reason} at step {self.model.num_timesteps}")
+            raise TrainingDiverged(reason)
         if self.stops.signum is not None:
             raise StopRequested(self.stops.signum)
 

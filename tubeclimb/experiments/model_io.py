@@ -6,7 +6,8 @@ is not plain JSON (spaces, policy class, schedules, ``policy_kwargs`` with its a
 class, the last observation...) is a base64 cloudpickle that ``load`` would unpickle: a crafted
 file runs code. :func:`load_model_file` reads the JSON itself and hands SB3 a replacement for
 every pickled entry (``custom_objects``), taken from a model freshly built from the run's
-config on the given environment, so nothing is unpickled. What the file may still set is
+config on the given environment, so nothing is unpickled; the network layout
+(``policy_kwargs``) always comes from the config. What the file may still set is
 plain JSON (counters, flags, hyperparameters) and tensors. A file that is truncated, not a zip,
 or a model of another config or action set is a one-line :class:`ConfigError`.
 """
@@ -93,6 +94,9 @@ def load_model_file(cfg: AgentConfig, path: Path, env: VecEnv, env_name: str) ->
         custom[key] = None if key in RESET_ON_LOAD else getattr(reference, key, None)
     custom["observation_space"] = env.observation_space
     custom["action_space"] = env.action_space
+    # The network layout always comes from the run's config (a file of another layout then
+    # fails on its tensor shapes), even where the file stores it as plain JSON.
+    custom["policy_kwargs"] = reference.policy_kwargs
     try:
         return algorithm_class(cfg).load(path, env=env, device=cfg.device, custom_objects=custom)
     except (RuntimeError, ValueError, KeyError, TypeError, EOFError, OSError,
