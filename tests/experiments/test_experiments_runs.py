@@ -210,18 +210,18 @@ def test_resume_refuses_settings_of_a_new_run(
 
 # ----------------------------------------------------------------------------- item 2
 def test_sigkill_at_a_random_step_then_resume_ends_like_an_uninterrupted_run(root: Path) -> None:
-    rng = random.Random()
-    delay = rng.uniform(0.0, 1.5)
-    argv = _argv(0, 500)
-    proc = _subprocess(argv, root)
+    extra_episodes = random.Random().randint(0, 8)  # random: the kill lands at any step
+    proc = _subprocess(_argv(0, 500), root)
     run = root / "md3qn" / "tiny_0"
     _wait_for(lambda: (run / "checkpoints" / "manifest.json").is_file(), proc, 120)
-    time.sleep(delay)
+    episodes = len(_monitor(run))
+    _wait_for(lambda: len(_monitor(run)) >= episodes + extra_episodes, proc, 60)
     proc.kill()  # SIGKILL: no handler runs
     proc.communicate()
     killed_at = _manifest(run)["num_timesteps"]
+    assert 99 <= killed_at < 500
     status = main(["train", "--resume", str(run), "--no-progress"])
-    assert status == 0, f"delay {delay:.2f} s, checkpoint {killed_at}"
+    assert status == 0, f"{extra_episodes} episodes after the first checkpoint, {killed_at}"
     with np.load(run / "evaluations.npz") as data:
         # the schedule of an uninterrupted 500-step run: every 100 steps, once each
         assert data["timesteps"].tolist() == [100, 200, 300, 400, 500], killed_at
