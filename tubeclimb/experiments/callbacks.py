@@ -173,23 +173,28 @@ class CheckpointCallback(BaseCallback):
         #: the step being taken was.
         self._monitor_bytes: dict[str, int] = {}
         self._bytes_at_step: dict[str, int] = {}
+        self._monitors: list[Path] = []
 
     @property
     def _off_policy(self) -> bool:
         return isinstance(self.model, OffPolicyAlgorithm)
 
     def _on_training_start(self) -> None:
+        self._monitors = sorted(self.run_path.glob("*.monitor.csv"))
         self._mark_consistent()
+
+    def _sizes(self) -> dict[str, int]:
+        return {path.name: path.stat().st_size for path in self._monitors}
 
     def _mark_consistent(self) -> None:
         self.consistent_step = int(self.model.num_timesteps)
-        self._monitor_bytes = self._bytes_at_step = monitor_bytes(self.run_path)
+        self._monitor_bytes = self._bytes_at_step = self._sizes()
 
     def _on_step(self) -> bool:
         if self._off_policy:  # the previous step is stored; this one is not yet
             self.consistent_step = int(self.model.num_timesteps) - self.model.n_envs
             self._monitor_bytes = self._bytes_at_step
-            self._bytes_at_step = monitor_bytes(self.run_path)  # with this step's episodes
+            self._bytes_at_step = self._sizes()  # with the episodes that ended at this step
         else:
             self._mark_consistent()
         if self.n_calls % self.save_freq == 0:
@@ -232,11 +237,6 @@ class CheckpointCallback(BaseCallback):
                 model.num_timesteps = counted
             self.saved_step = step
         return step
-
-
-def monitor_bytes(run_path: Path) -> dict[str, int]:
-    """Byte length of each monitor CSV of the run (what a resume cuts them back to)."""
-    return {p.name: p.stat().st_size for p in sorted(run_path.glob("*.monitor.csv"))}
 
 
 def _last_loss(model: BaseAlgorithm) -> float | None:

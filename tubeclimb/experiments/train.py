@@ -258,7 +258,7 @@ def _run(plan: _Plan, stops: StopRequests, progress_bar: bool, verbose: int) -> 
             saver.saved_step = plan.checkpoint.num_timesteps
         callbacks: list[BaseCallback] = [
             commit,
-            HParamsCallback(_resolved_config(run)),
+            HParamsCallback(_resolved_config(plan)),
             EpisodeMetricsCallback(),
             eval_callback,
             saver,
@@ -339,12 +339,14 @@ def _check_env(cfg: AgentConfig, env: VecEnv, target: EnvTarget) -> None:
                           "action_masks() (use an unmasked variant such as d3qn)")
 
 
-def _resolved_config(run: RunDir) -> dict[str, Any]:
-    """``config.yml`` without the task (the HParams record: agent, env and seed)."""
-    import yaml
-
-    data = yaml.safe_load(run.config_file.read_text(encoding="utf-8"))
-    return {k: v for k, v in data.items() if k != "task"}
+def _resolved_config(plan: _Plan) -> dict[str, Any]:
+    """What ``config.yml`` records, without the task: the HParams record."""
+    return {
+        "agent_name": plan.agent_name,
+        "agent": plan.cfg.model_dump(mode="json"),
+        "env": plan.target.as_dict(),
+        "seed": plan.seed,
+    }
 
 
 def _log_error(run: RunDir, exc: BaseException) -> None:
