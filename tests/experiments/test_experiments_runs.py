@@ -24,6 +24,7 @@ import yaml
 from experiments_helpers import TOY_ID
 
 from tubeclimb.cli import main
+from tubeclimb.config.base import ConfigError
 from tubeclimb.experiments import checkpoint as checkpoint_module
 from tubeclimb.experiments.train import TrainingInterrupted, train
 
@@ -476,3 +477,75 @@ def test_tensorboard_gets_hparams_and_a_top_view_per_evaluation(trained: Path) -
     text = plugin["_hparams_/session_start_info"].decode("latin-1")
     assert "agent/learning_rate" in text and "env/name" in text
     assert config["agent"]["learning_rate"] == 2e-3
+
+
+def test_a_crafted_model_file_runs_no_code(
+    root: Path, trained: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import base64
+    import pickle
+    import zipfile
+
+    run = _copy_run(trained, root)
+    marker = root / "pwned"
+
+    class Payload:
+        def __reduce__(self) -> tuple:
+            return (Path.touch, (marker,))
+
+    blob = base64.b64encode(pickle.dumps(Payload())).decode()
+    model_file = run / "final_model.zip"
+    with zipfile.ZipFile(model_file) as archive:
+        parts = {name: archive.read(name) for name in archive.namelist()}
+    data = json.loads(parts["data"])
+    for key in ("exploration_schedule", "policy_class", "observation_space", "unknown_key"):
+        data[key] = {":type:": "<class 'x'>", ":serialized:": blob}
+    parts["data"] = json.dumps(data).encode()
+    with zipfile.ZipFile(model_file, "w") as archive:
+        for name, content in parts.items():
+            archive.writestr(name, content)
+    assert main(["evaluate", str(run), "--model", "final", "--episodes", "2"]) == 0
+    assert not marker.exists()
+    # the same file through SB3's own loader would have run it
+    from tubeclimb.agents import MD3QN
+
+    with pytest.raises(Exception):  # noqa: B017  (whatever fails after the payload ran)
+        MD3QN.load(model_file)
+    assert marker.exists()
+
+
+def test_replay_buffer_round_trip_keeps_every_array_and_only_filled_rows(tmp_path: Path) -> None:
+    from gymnasium import spaces
+
+    from tubeclimb.agents.buffers import MaskableReplayBuffer  # 14 slots: 7 rows x 2 envs
+    from tubeclimb.experiments.buffer_io import load_buffer, save_buffer
+
+    obs_space = spaces.Box(-1.0, 1.0, (8,), dtype=np.float32)
+    act_space = spaces.Discrete(5)
+
+    def make() -> MaskableReplayBuffer:
+        return MaskableReplayBuffer(14, obs_space, act_space, device="cpu", n_envs=2,
+                                    swing_slice=(0, 4))
+
+    rng = np.random.default_rng(0)
+    for count, full in ((4, False), (11, True)):
+        buffer = make()
+        for _ in range(count):
+            obs = rng.uniform(-1, 1, (2, 8)).astype(np.float32)
+            masks = rng.random((2, 5)) < 0.5
+            buffer.add(obs, obs[::-1].copy(), rng.integers(0, 5, (2, 1)), rng.random(2),
+                       rng.random(2) < 0.2, [{"action_mask": m} for m in masks])
+        assert buffer.full is full
+        save_buffer(buffer, tmp_path, step=count * 2)
+        with np.load(tmp_path / "replay_buffer.npz", allow_pickle=False) as data:
+            assert data["observations"].shape == ((7 if full else 4), 2, 8)
+            assert {"observations", "next_observations", "actions", "rewards", "dones",
+                    "timeouts", "legs", "next_action_masks"} <= set(data.files)
+        restored = make()
+        load_buffer(restored, tmp_path, step=count * 2)
+        assert (restored.pos, restored.full) == (buffer.pos, buffer.full)
+        for name in ("observations", "next_observations", "actions", "rewards", "dones",
+                     "legs", "next_action_masks"):
+            assert np.array_equal(getattr(restored, name), getattr(buffer, name)), name
+        with pytest.raises(ConfigError, match="buffer of step"):
+            load_buffer(make(), tmp_path, step=count * 2 + 1)
