@@ -221,10 +221,10 @@ class CheckpointCallback(BaseCallback):
             raise StopRequested(self.stops.signum)
 
     def save_now(self) -> int:
-        """Save the checkpoint of :attr:`consistent_step`; returns that step.
+        """Save the checkpoint of :attr:`consistent_step` (once per step); returns that step.
 
-        The model's step count reads :attr:`consistent_step` while it is saved; training
-        cut short by an error keeps it (the step that was not stored is not counted)."""
+        The model's step count reads :attr:`consistent_step` while it is saved, so a step
+        counted but not yet stored is not in the checkpoint; the count is put back after."""
         model = self.model
         counted = int(model.num_timesteps)
         step = counted if self.consistent_step is None else min(counted, self.consistent_step)

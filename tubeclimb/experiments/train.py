@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar
 
+import numpy as np
 import torch as th
 from sb3_contrib.common.maskable.utils import is_masking_supported
 from stable_baselines3.common.base_class import BaseAlgorithm
@@ -219,9 +220,20 @@ def _restore_run_files(run: RunDir, checkpoint: Checkpoint) -> None:
             shutil.copyfile(saved, run.path / name)
         else:
             (run.path / name).unlink(missing_ok=True)
+    if checkpoint.run_file("evaluations.npz") is not None:
+        _keep_evaluations_up_to(run.path / "evaluations.npz", checkpoint.num_timesteps)
     for name, size in checkpoint.monitor_bytes.items():
         with (run.path / name).open("r+b") as handle:
             handle.truncate(size)
+
+
+def _keep_evaluations_up_to(path: Path, step: int) -> None:
+    """Drop the evaluations after ``step`` (a checkpoint saved while its step was evaluated
+    holds that evaluation, which the resumed run makes again)."""
+    with np.load(path, allow_pickle=False) as data:
+        keep = int(np.sum(data["timesteps"] <= step))
+        arrays = {name: data[name][:keep] for name in data.files}
+    np.savez(path, **arrays)  # type: ignore[arg-type]
 
 
 def _run(plan: _Plan, stops: StopRequests, progress_bar: bool, verbose: int) -> TrainResult:
