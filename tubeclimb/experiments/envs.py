@@ -50,11 +50,10 @@ class EnvTarget:
         if self.task is not None or self.task_path is not None:
             from tubeclimb.env import TubeClimbEnv
 
-            task = self.task if self.task is not None else None
-            if max_steps is None and task is None:
+            if self.task is None and max_steps is None:  # a task file, as it is
                 return TubeClimbEnv(self.task_path, render_mode=render_mode)
-            if task is None:
-                task, _ = load_task(self.task_path)  # type: ignore[arg-type]
+            task = self.resolved_task()
+            assert task is not None
             if max_steps is not None:
                 termination = task.termination.model_copy(update={"max_steps": max_steps})
                 task = task.model_copy(update={"termination": termination})
