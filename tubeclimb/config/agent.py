@@ -43,9 +43,16 @@ from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal
 
 import yaml
-from pydantic import Field
+from pydantic import Field, field_validator
 
-from tubeclimb.config.base import PROJECT_ROOT, ConfigError, StrictModel, load_yaml, validate
+from tubeclimb.config.base import (
+    PROJECT_ROOT,
+    ConfigError,
+    StrictModel,
+    load_yaml,
+    safe_load,
+    validate,
+)
 
 #: Folder of the agent YAML files.
 AGENTS_DIR = PROJECT_ROOT / "agents"
@@ -83,10 +90,21 @@ class CommonAgentConfig(StrictModel):
         gt=0,
         description="Save the model and replay buffer (for --resume) every this many env steps.",
     )
-    device: str = Field("cpu", description="torch device; cpu is fastest for these small nets.")
+    device: str = Field(
+        "cpu",
+        description="torch device (cpu, auto, cuda, cuda:N); cpu is fastest for these small nets. "
+        "A device this machine lacks is an error, not a silent fall-back to the CPU.",
+    )
 
     #: Config key -> algorithm argument, where the two names differ (set by each schema).
     _sb3_names: ClassVar[dict[str, str]] = {}
+
+    @field_validator("device")
+    @classmethod
+    def _device_exists(cls, value: str) -> str:
+        """torch would raise a traceback for an unknown name, and SB3 quietly runs ``cuda`` on
+        the CPU when there is no GPU while ``config.yml`` says cuda: both are checked here."""
+        return check_device(value)
 
     @property
     def uses_masking(self) -> bool:
@@ -193,6 +211,36 @@ class MaskablePPOConfig(CommonAgentConfig):
 
 
 AgentConfig = DQNFamilyConfig | MaskablePPOConfig
+
+
+def check_device(value: str) -> str:
+    """``value`` when it names a torch device this machine has (``auto`` always does)."""
+    name = value.strip()
+    if name in ("cpu", "auto"):
+        return name
+    import torch
+
+    here = ["cpu", "auto"]
+    n_cuda = torch.cuda.device_count() if torch.cuda.is_available() else 0
+    here += ["cuda"] + [f"cuda:{k}" for k in range(n_cuda)] if n_cuda else []
+    mps = getattr(torch.backends, "mps", None)
+    if mps is not None and mps.is_available():
+        here.append("mps")
+    allowed = f"(allowed on this machine: {', '.join(here)})"
+    try:
+        device = torch.device(name)
+    except (RuntimeError, ValueError, TypeError):
+        raise ValueError(f"not a torch device {allowed}") from None
+    if device.type == "cuda":
+        if n_cuda == 0:
+            raise ValueError(f"CUDA is not available on this machine {allowed}")
+        if device.index is not None and device.index >= n_cuda:
+            raise ValueError(f"this machine has {n_cuda} CUDA device(s) {allowed}")
+    elif device.type == "mps" and "mps" not in here:
+        raise ValueError(f"MPS is not available on this machine {allowed}")
+    elif device.type not in ("cpu", "cuda", "mps"):
+        raise ValueError(f"device type {device.type!r} is not supported {allowed}")
+    return name
 _SCHEMAS: dict[str, type[DQNFamilyConfig] | type[MaskablePPOConfig]] = {
     "md3qn": DQNFamilyConfig,
     "maskable_ppo": MaskablePPOConfig,
@@ -226,7 +274,7 @@ def parse_overrides(pairs: list[str] | None) -> dict[str, Any]:
         if not sep or not key:
             raise ConfigError(f"--set {pair!r}: expected key=value")
         try:
-            result[key] = yaml.safe_load(raw) if raw.strip() else None
+            result[key] = safe_load(raw) if raw.strip() else None
         except yaml.YAMLError:
             raise ConfigError(f"--set {key}: value {raw!r} is not valid YAML") from None
     return result

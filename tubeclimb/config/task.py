@@ -9,13 +9,22 @@ is dimensionless (distances inside it are divided by the plate pitch).
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Discriminator, Field, Tag, model_validator
 
 from tubeclimb.config.base import StrictModel, load_model, resolve_path
 from tubeclimb.config.plate import PlateConfig
+
+#: Upper bound of every reward coefficient. Rewards are dimensionless and a step's shaping
+#: terms are of order one, so 1000 leaves room for any weighting while keeping a step's reward
+#: far from overflow (``progress_weight: 1e308`` gave inf - inf = NaN rewards).
+REWARD_COEFFICIENT_MAX = 1000.0
+#: Largest |row| or |column| of an explicit start hole: far beyond any tube sheet (about 150
+#: rows), small enough for the int64 lattice arithmetic.
+MAX_HOLE_ADDRESS = 1_000_000
 
 
 class StartGoalConfig(StrictModel):
@@ -37,8 +46,9 @@ class StartGoalConfig(StrictModel):
     max_tries: int = Field(
         2000,
         gt=0,
+        le=1_000_000,
         description="Draws before a reset gives up (a start stance or goal that cannot stand is "
-        "redrawn).",
+        "redrawn); with random plugging, draws per plugging before the plugging is redrawn.",
     )
 
     @model_validator(mode="after")
@@ -77,6 +87,14 @@ class PluggingConfig(StrictModel):
     edge_scale_mm: float | None = Field(
         None, gt=0.0, description="periphery: decay length of the weight from edge and lane, mm."
     )
+    max_redraws: int = Field(
+        20,
+        ge=0,
+        le=1000,
+        description="A random plugging that leaves no start and goal within start_goal.max_tries "
+        "draws is replaced by a new one, at most this many times per reset; then the reset fails "
+        "with a one-line error (the fraction is too high for this plate).",
+    )
 
 
 class RewardConfig(StrictModel):
@@ -86,34 +104,48 @@ class RewardConfig(StrictModel):
         - centroid_line_weight * l_cl / pitch  (+ success_reward on success,
         - failure_penalty on oscillation or stuck, - invalid_action_penalty on an invalid action)
     The first four terms are the paper's three parts; set the terminal terms to 0 to get exactly
-    the paper's reward.
+    the paper's reward. Every coefficient lies in [0, REWARD_COEFFICIENT_MAX].
     """
 
-    step_penalty: float = Field(0.1, ge=0.0, description="Subtracted at every step (>= 0).")
+    step_penalty: float = Field(
+        0.1, ge=0.0, le=REWARD_COEFFICIENT_MAX, description="Subtracted at every step (>= 0)."
+    )
     progress_weight: float = Field(
-        1.0, ge=0.0, description="Weight of the normalised foot progress d / d_max (in [-1, 1])."
+        1.0,
+        ge=0.0,
+        le=REWARD_COEFFICIENT_MAX,
+        description="Weight of the normalised foot progress d / d_max (in [-1, 1]).",
     )
     centroid_base_weight: float = Field(
         0.05,
         ge=0.0,
+        le=REWARD_COEFFICIENT_MAX,
         description="Penalty per pitch of distance between the support-triangle centroid and the "
         "base centre (>= 0; subtracted).",
     )
     centroid_line_weight: float = Field(
         0.05,
         ge=0.0,
+        le=REWARD_COEFFICIENT_MAX,
         description="Penalty per pitch of distance between the support-triangle centroid and the "
         "straight start-goal line (>= 0; subtracted).",
     )
     success_reward: float = Field(
-        0.0, ge=0.0, description="Added on the step that reaches the goal."
+        0.0,
+        ge=0.0,
+        le=REWARD_COEFFICIENT_MAX,
+        description="Added on the step that reaches the goal.",
     )
     failure_penalty: float = Field(
-        0.0, ge=0.0, description="Subtracted on a failure (oscillation, stuck)."
+        0.0,
+        ge=0.0,
+        le=REWARD_COEFFICIENT_MAX,
+        description="Subtracted on a failure (oscillation, stuck).",
     )
     invalid_action_penalty: float = Field(
         1.0,
         ge=0.0,
+        le=REWARD_COEFFICIENT_MAX,
         description="Subtracted when an unmasked agent picks a foot-point that is not landable; "
         "the episode then ends (terminated, reason 'invalid_action').",
     )
@@ -175,6 +207,7 @@ class BaseMotionConfig(StrictModel):
 
 
 LegName = Literal["lf", "rf", "rb", "lb"]
+HoleAddress = Annotated[int, Field(ge=-MAX_HOLE_ADDRESS, le=MAX_HOLE_ADDRESS)]
 
 
 class EvalEpisodeConfig(StrictModel):
@@ -188,9 +221,11 @@ class EvalEpisodeConfig(StrictModel):
     start: tuple[float, float] = Field(description="Start base position in the plate frame, mm.")
     goal: tuple[float, float] = Field(description="Goal (target base position), plate frame, mm.")
     plugging_seed: int | None = Field(
-        None, description="Seed of the random plugging of this case (ignored without plugging)."
+        None,
+        ge=0,
+        description="Seed of the random plugging of this case (ignored without plugging).",
     )
-    feet: dict[LegName, tuple[int, int]] | None = Field(
+    feet: dict[LegName, tuple[HoleAddress, HoleAddress]] | None = Field(
         None,
         description="Start hole (row, column) of each leg lf, rf, rb, lb; None: the holes nearest "
         "the nominal feet around start. Each must be a free hole (not plugged, not in a keep-out).",
@@ -207,11 +242,35 @@ class EvalEpisodeConfig(StrictModel):
 class EvaluationConfig(StrictModel):
     """The fixed evaluation episodes: an explicit list, or ``count`` cases drawn from ``seed``."""
 
-    count: int = Field(20, gt=0, description="Number of generated cases (when no list is given).")
-    seed: int = Field(12345, description="Seed of the generated cases.")
+    count: int = Field(
+        20, gt=0, le=100_000, description="Number of generated cases (when no list is given)."
+    )
+    seed: int = Field(12345, ge=0, description="Seed of the generated cases (numpy, >= 0).")
     episodes: list[EvalEpisodeConfig] | None = Field(
         None, description="Explicit cases; when given, count and seed are ignored."
     )
+
+
+def _plate_form(value: Any) -> str | None:
+    """Which form a task's ``plate`` takes: a path, an inline plate, or neither (an error)."""
+    if isinstance(value, str | Path):
+        return "<path>"
+    if isinstance(value, dict | PlateConfig):
+        return "<inline>"
+    return None
+
+
+#: A plate file path or an inline plate. Choosing the member by the value's type (not by trying
+#: both) makes an inline mistake report its real key, ``plate.lattice.pitch``, instead of
+#: ``plate.str: Input should be a valid string``. The tags are left out of error key paths.
+PlateRef = Annotated[
+    Annotated[str, Tag("<path>")] | Annotated[PlateConfig, Tag("<inline>")],
+    Discriminator(
+        _plate_form,
+        custom_error_type="plate_form",
+        custom_error_message="must be the path of a plate YAML file or an inline plate mapping",
+    ),
+]
 
 
 class TaskConfig(StrictModel):
@@ -219,12 +278,17 @@ class TaskConfig(StrictModel):
 
     name: str = Field(description="Task name; also the gymnasium id suffix.")
     description: str = Field("", description="One line for humans.")
-    plate: str | PlateConfig = Field(
+    plate: PlateRef = Field(
         description="Path of the plate YAML (envs/plates/*.yaml), or a plate defined inline with "
         "the same schema (for task-specific patches)."
     )
     robot: str = Field("envs/robots/spibot.yaml", description="Path of the robot YAML.")
-    base_yaw_rad: float = Field(0.0, description="Base yaw during the task, rad.")
+    base_yaw_rad: float = Field(
+        0.0,
+        ge=-2 * math.pi,
+        le=2 * math.pi,
+        description="Base yaw during the task, rad, within [-2 pi, 2 pi].",
+    )
     start_goal: StartGoalConfig
     plugging: PluggingConfig | None = Field(
         None, description="Random plugging regenerated per episode; None keeps the plate's own."
