@@ -95,7 +95,8 @@ class RandomPlugging(StrictModel):
     fraction: float = Field(ge=0, le=1, description="share of holes plugged (0..1)")
     mode: Literal["uniform", "clustered", "periphery"] = Field(
         "uniform", description="uniform, clustered around random centres, or near edge/lane")
-    seed: int = Field(0, description="seed of numpy's default_rng: same seed, same plate")
+    seed: int = Field(0, ge=0, description="seed of numpy's default_rng (>= 0): same seed, "
+                                           "same plate")
     n_clusters: int | None = Field(None, ge=1, description="clustered: number of centres "
                                                            "(default one per 15 plugged holes)")
     cluster_radius: float | None = Field(None, gt=0, description="clustered: Gaussian spread "

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from typing import Annotated
 
+import numpy as np
 from pydantic import Field, model_validator
 
 from tubeclimb.config.base import StrictModel
@@ -109,18 +110,10 @@ class RobotConfig(StrictModel):
         # almost certainly a typo (a sign or a degree/radian mix-up).
         for name in ("lf", "rf", "rb", "lb"):
             leg: LegConfig = getattr(self.legs, name)
-            dx = leg.nominal_foot[0] - leg.hip[0]
-            dy = leg.nominal_foot[1] - leg.hip[1]
-            c = (dx * dx + dy * dy - leg.link1**2 - leg.link2**2) / (2 * leg.link1 * leg.link2)
-            if abs(c) > 1.0:
+            q1, q2, ok = (float(v[0]) for v in leg_ik(leg, np.array([leg.nominal_foot])))
+            if math.isnan(q2):
                 raise ValueError(f"legs.{name}.nominal_foot is out of reach of the two links")
-            q2 = math.copysign(math.acos(c), leg.knee_limits[0])
-            q1 = math.atan2(dy, dx) - math.atan2(
-                leg.link2 * math.sin(q2), leg.link1 + leg.link2 * math.cos(q2)
-            )
-            lo, hi = leg.hip_limits
-            q1 = lo + (q1 - lo) % (2 * math.pi)
-            if not (q1 <= hi and leg.knee_limits[0] <= q2 <= leg.knee_limits[1]):
+            if not ok:
                 raise ValueError(
                     f"legs.{name}.nominal_foot needs joint angles ({q1:.3f}, {q2:.3f}) rad "
                     "outside hip_limits/knee_limits"
@@ -128,3 +121,23 @@ class RobotConfig(StrictModel):
         if self.toe.radius >= self.link_radius:
             raise ValueError("toe.radius must be smaller than link_radius (mm)")
         return self
+
+
+def leg_ik(leg: LegConfig, feet: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Closed-form IK of ``leg`` for toe points ``feet`` (N, 2) in the base frame (mm).
+
+    Returns the hip and knee angles (N,) in rad on the leg's elbow branch (NaN where the point
+    is beyond the two links) and whether the point is reachable within the joint limits (N,).
+    """
+    pts = np.asarray(feet, dtype=np.float64).reshape(-1, 2)
+    dx = pts[:, 0] - leg.hip[0]
+    dy = pts[:, 1] - leg.hip[1]
+    c = (dx * dx + dy * dy - leg.link1**2 - leg.link2**2) / (2 * leg.link1 * leg.link2)
+    in_reach = np.abs(c) <= 1.0
+    q2 = np.where(in_reach, np.copysign(np.arccos(np.clip(c, -1.0, 1.0)), leg.knee_limits[0]),
+                  np.nan)
+    q1 = np.arctan2(dy, dx) - np.arctan2(leg.link2 * np.sin(q2), leg.link1 + leg.link2 * np.cos(q2))
+    lo, hi = leg.hip_limits
+    q1 = lo + np.mod(q1 - lo, 2 * math.pi)
+    ok = in_reach & (q1 <= hi) & (q2 >= leg.knee_limits[0]) & (q2 <= leg.knee_limits[1])
+    return q1, q2, ok

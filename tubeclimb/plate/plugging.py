@@ -24,7 +24,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from tubeclimb.config.base import ConfigError
+from tubeclimb.config.base import ConfigError, read_text
 from tubeclimb.plate.plate import TubePlate
 
 PluggingMode = Literal["uniform", "clustered", "periphery"]
@@ -41,16 +41,14 @@ def read_plugging_csv(path: str | Path) -> list[tuple[int, int, int]]:
     """Parse a plugging map into ``(line number, row, column)`` entries.
 
     Raises :class:`ConfigError` (one line naming the file and line) for a missing file, a
-    missing or wrong header, or a line that is not two integers.
+    binary file, a missing or wrong header, or a line that is not two integers. A UTF-8
+    byte-order mark, which spreadsheets put before the header, is accepted.
     """
     shown = _shown(path)
     file = Path(path)
     if not file.is_file():
         raise ConfigError(f"{shown}: plugging map not found")
-    try:
-        text = file.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{shown}: cannot read plugging map: {exc}") from None
+    text = read_text(file, "plugging map (CSV)")
     entries: list[tuple[int, int, int]] = []
     header_seen = False
     for number, raw in enumerate(text.splitlines(), start=1):
@@ -87,15 +85,23 @@ def plugging_map_holes(plate: TubePlate, path: str | Path) -> NDArray[np.int64]:
     entries = read_plugging_csv(path)
     if not entries:
         return np.zeros((0, 2), dtype=np.int64)
+    (r0, r1), (c0, c1) = plate.rowcol_ranges()
+
+    def off_plate(number: int, row: int, column: int) -> ConfigError:
+        return ConfigError(f"{_shown(path)}: line {number}: hole (row {row}, column {column}) "
+                           f"is not on plate {plate.name!r} (allowed: rows {r0}..{r1}, "
+                           f"columns {c0}..{c1})")
+
+    # Range first, on Python integers: an address beyond int64 (a pasted serial number, say)
+    # cannot even become a lattice coordinate.
+    for number, row, column in entries:
+        if not (r0 <= row <= r1 and c0 <= column <= c1):
+            raise off_plate(number, row, column)
     rc = np.array([(r, c) for _, r, c in entries], dtype=np.int64)
     ij = plate.lattice.rowcol_to_ij(rc)
     ok = plate.has_hole(ij)
     if not np.all(ok):
-        k = int(np.flatnonzero(~ok)[0])
-        number, row, column = entries[k]
-        (r0, r1), (c0, c1) = plate.rowcol_ranges()
-        raise ConfigError(f"{_shown(path)}: line {number}: hole (row {row}, column {column}) is "
-                          f"not on plate {plate.name!r} (rows {r0}..{r1}, columns {c0}..{c1})")
+        raise off_plate(*entries[int(np.flatnonzero(~ok)[0])])
     return np.unique(ij, axis=0)
 
 
