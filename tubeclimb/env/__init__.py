@@ -1,17 +1,15 @@
 """The gait-planning MDP (paper section 4.4) as gymnasium environments.
 
-Importing this package registers ``TubeClimb-v0`` (``gymnasium.make("TubeClimb-v0",
-config="envs/tasks/tiny.yaml")``) and one id per task file, ``TubeClimb-<task name>-v0``
-(e.g. ``TubeClimb-square_patch-v0``). The observation layout constants are exported here so
-agents can route on them without importing the environment class.
+Importing ``tubeclimb`` (so also this package) registers ``TubeClimb-v0``
+(``gymnasium.make("TubeClimb-v0", config="envs/tasks/tiny.yaml")``) and one id per task file,
+``TubeClimb-<task name>-v0`` (e.g. ``TubeClimb-square_patch-v0``). The observation layout
+constants are exported here so agents can route on them without importing the environment
+class.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-
-import gymnasium as gym
-
+from tubeclimb import ENTRY_POINT, register_envs, task_env_id
 from tubeclimb.config.base import PROJECT_ROOT
 from tubeclimb.env.episodes import EpisodeSpec
 from tubeclimb.env.gait_env import DEFAULT_TASK, TubeClimbEnv
@@ -26,28 +24,8 @@ from tubeclimb.env.observation import (
 )
 
 TASKS_DIR = PROJECT_ROOT / "envs" / "tasks"
-ENTRY_POINT = "tubeclimb.env.gait_env:TubeClimbEnv"
-
-
-def task_env_id(name: str) -> str:
-    """Gymnasium id of a task file's environment."""
-    return f"TubeClimb-{name}-v0"
-
-
-def _register_all() -> list[str]:
-    ids = ["TubeClimb-v0"]
-    if "TubeClimb-v0" not in gym.registry:
-        gym.register(id="TubeClimb-v0", entry_point=ENTRY_POINT)
-    for path in sorted(Path(TASKS_DIR).glob("*.yaml")):
-        env_id = task_env_id(path.stem)
-        ids.append(env_id)
-        if env_id not in gym.registry:
-            gym.register(id=env_id, entry_point=ENTRY_POINT, kwargs={"config": str(path)})
-    return ids
-
-
-#: Every id registered on import.
-REGISTERED_IDS = _register_all()
+#: Every id registered on import (by ``import tubeclimb``, which this package implies).
+REGISTERED_IDS = register_envs()
 
 __all__ = [
     "DEFAULT_TASK",
@@ -58,6 +36,7 @@ __all__ = [
     "REGISTERED_IDS",
     "SWING_ONEHOT",
     "YAW_SLICE",
+    "ENTRY_POINT",
     "EpisodeSpec",
     "LandingTable",
     "Reason",

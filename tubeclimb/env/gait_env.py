@@ -258,7 +258,9 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
             "stride_length": stride,
             "stability_margin": margin,
             "stable": margin >= self._stable_margin,
-            "base_trajectory": trajectory,
+            # (x, y) pairs, mm: a tuple, not an array, because its length varies from step to
+            # step and gymnasium's vector envs stack array infos into one fixed-shape array.
+            "base_trajectory": tuple(map(tuple, trajectory.tolist())),
             "reward_terms": terms.as_dict(),
             "distance_to_goal": dist,
         })
