@@ -138,3 +138,28 @@ def test_fraction_bounds() -> None:
     assert len(random_plugging(plate, 1.0, "uniform", 0)) == 16
     with pytest.raises(ValueError):
         random_plugging(plate, 1.5, "uniform", 0)
+
+
+def test_plugging_map_with_utf8_bom_loads(tmp_path: Path) -> None:
+    """Spreadsheets save CSV with a byte-order mark before the header; it is not a typo."""
+    path = write_case(tmp_path, "")
+    (tmp_path / "maps" / "m.csv").write_bytes(b"\xef\xbb\xbfrow,column\r\n1,0\r\n4,3\r\n")
+    plate = load_plate(path)
+    rc = plate.lattice.ij_to_rowcol(plate.plugged_holes())
+    assert sorted(map(tuple, rc.tolist())) == [(1, 0), (4, 3)]
+
+
+def test_address_beyond_int64_is_a_one_line_error(tmp_path: Path) -> None:
+    path = write_case(tmp_path, "row,column\n99999999999999999999,3\n")
+    with pytest.raises(ConfigError) as err:
+        load_plate(path)
+    msg = str(err.value)
+    assert "\n" not in msg and "line 2" in msg and "99999999999999999999" in msg
+    assert "rows 0..5" in msg
+
+
+def test_binary_plugging_map_is_a_one_line_error(tmp_path: Path) -> None:
+    path = write_case(tmp_path, "")
+    (tmp_path / "maps" / "m.csv").write_bytes(b"PK\x03\x04\x00\xff\xfe" * 20)
+    with pytest.raises(ConfigError, match="m.csv: not a text file"):
+        load_plate(path)

@@ -164,10 +164,41 @@ class EpisodeSampler:
     def sample(
         self, rng: np.random.Generator, accept: Callable[[EpisodeSpec, Any], bool] | None = None
     ) -> tuple[EpisodeSpec, Any]:
-        """One episode and its plate; raise :class:`ConfigError` if the task cannot produce one."""
+        """One episode and its plate; raise :class:`ConfigError` if the task cannot produce one.
+
+        With random plugging, a plugging that leaves no start and goal in ``max_tries`` draws
+        is redrawn (``plugging.max_redraws`` times at most): a heavily plugged plate sometimes
+        blocks every start, and that is a property of the draw, not an error of the task. The
+        redraws come from ``rng`` too, so a reset stays a function of its seed; a plugging that
+        does yield an episode consumes ``rng`` exactly as without redraws.
+        """
         sg = self.task.start_goal
-        seed = int(rng.integers(0, 2**31 - 1)) if self.task.plugging is not None else None
-        plate = self.plate_for(seed)
+        plug = self.task.plugging
+        pluggings = 1 if plug is None else 1 + plug.max_redraws
+        for _ in range(pluggings):
+            seed = int(rng.integers(0, 2**31 - 1)) if plug is not None else None
+            plate = self.plate_for(seed)
+            spec = self._sample_on(plate, seed, rng, accept)
+            if spec is not None:
+                return spec, plate
+        if plug is not None:
+            raise ConfigError(
+                f"{self.source}: plugging.fraction: {plug.fraction:g}: no valid start and goal "
+                f"on {pluggings} random pluggings of {sg.max_tries} draws each (allowed: a "
+                "fraction that leaves room to stand, or a larger start_goal.start_region, "
+                "max_tries or plugging.max_redraws)"
+            )
+        raise ConfigError(
+            f"{self.source}: start_goal: no valid start and goal in {sg.max_tries} draws "
+            "(start_region, distance_mm or direction_rad do not fit the plate)"
+        )
+
+    def _sample_on(
+        self, plate: Any, seed: int | None, rng: np.random.Generator,
+        accept: Callable[[EpisodeSpec, Any], bool] | None,
+    ) -> EpisodeSpec | None:
+        """An episode on ``plate`` within ``start_goal.max_tries`` draws, or None."""
+        sg = self.task.start_goal
         for _ in range(sg.max_tries):
             stance = self.stance_at(self._draw_start(rng, plate), plate)
             if stance is None:
@@ -180,11 +211,8 @@ class EpisodeSampler:
                 continue
             spec = EpisodeSpec(base, feet, goal, seed)
             if accept is None or accept(spec, plate):
-                return spec, plate
-        raise ConfigError(
-            f"task {self.task.name}: start_goal: no valid start and goal in {sg.max_tries} draws "
-            "(start_region, distance_mm or direction_rad do not fit the plate)"
-        )
+                return spec
+        return None
 
     def evaluation_episodes(
         self, accept: Callable[[EpisodeSpec, Any], bool] | None = None
