@@ -57,6 +57,17 @@ from tubeclimb.config.base import (
 #: Folder of the agent YAML files.
 AGENTS_DIR = PROJECT_ROOT / "agents"
 
+# Upper bounds of the sizes that allocate memory up front: beyond them torch or numpy fail
+# with a traceback (or the machine swaps) before the first step, so they are config errors.
+#: Replay capacity: 10 million transitions of a few hundred floats are already tens of GB.
+MAX_REPLAY = 10_000_000
+#: Minibatch size.
+MAX_BATCH = 65_536
+#: Width of one hidden layer.
+MAX_LAYER_WIDTH = 16_384
+#: Parallel training environments (each holds its own task state).
+MAX_ENVS = 1024
+
 Activation = Literal["relu", "tanh", "elu", "leaky_relu"]
 
 
@@ -76,8 +87,10 @@ class CommonAgentConfig(StrictModel):
         description="Step limit of training episodes (None: the task's termination.max_steps). "
         "Evaluation always uses the task's own limit.",
     )
-    n_envs: int = Field(1, gt=0, description="Parallel training environments (DummyVecEnv).")
-    net_arch: list[Annotated[int, Field(gt=0)]] = Field(
+    n_envs: int = Field(
+        1, gt=0, le=MAX_ENVS, description="Parallel training environments (DummyVecEnv)."
+    )
+    net_arch: list[Annotated[int, Field(gt=0, le=MAX_LAYER_WIDTH)]] = Field(
         default_factory=lambda: [64, 64],
         description="Hidden layer widths (the paper: two layers of 64).",
     )
@@ -137,7 +150,7 @@ class DQNFamilyConfig(CommonAgentConfig):
         "batch of that leg's transitions (false: mixed batches).",
     )
     learning_rate: float = Field(gt=0.0, description="Adam learning rate (paper: lr).")
-    batch_size: int = Field(gt=0, description="Minibatch size (paper: bs).")
+    batch_size: int = Field(gt=0, le=MAX_BATCH, description="Minibatch size (paper: bs).")
     discount: float = Field(gt=0.0, le=1.0, description="Discount factor gamma.")
     epsilon_start: float = Field(ge=0.0, le=1.0, description="Initial epsilon.")
     epsilon_decay: float | None = Field(
@@ -159,7 +172,9 @@ class DQNFamilyConfig(CommonAgentConfig):
         gt=0, description="Polyak target update every this many env steps (paper: freq)."
     )
     tau: float = Field(gt=0.0, le=1.0, description="Polyak coefficient (1 = hard copy).")
-    replay_size: int = Field(gt=0, description="Replay memory capacity, transitions.")
+    replay_size: int = Field(
+        gt=0, le=MAX_REPLAY, description="Replay memory capacity, transitions."
+    )
     learning_starts: int | None = Field(
         None, ge=0, description="Random (masked) warm-up steps before training; None: batch_size."
     )

@@ -25,6 +25,8 @@ REWARD_COEFFICIENT_MAX = 1000.0
 #: Largest |row| or |column| of an explicit start hole: far beyond any tube sheet (about 150
 #: rows), small enough for the int64 lattice arithmetic.
 MAX_HOLE_ADDRESS = 1_000_000
+#: Largest search_radius_mm / search_step_mm of the base-motion grid search (points per radius).
+MAX_SEARCH_STEPS = 100
 
 
 class StartGoalConfig(StrictModel):
@@ -157,10 +159,13 @@ class TerminationConfig(StrictModel):
     success_tolerance_mm: float = Field(
         gt=0.0, description="Success when the base is this close to the goal, mm."
     )
-    max_steps: int = Field(gt=0, description="Truncation after this many foot moves.")
+    max_steps: int = Field(
+        gt=0, le=10_000_000, description="Truncation after this many foot moves."
+    )
     oscillation_window: int = Field(
         8,
         ge=2,
+        le=100_000,
         description="W, steps: failure when the base came less than oscillation_min_progress_mm "
         "closer to the goal over the last W steps.",
     )
@@ -180,9 +185,17 @@ class BaseMotionConfig(StrictModel):
     search_radius_mm: float = Field(
         20.0, gt=0.0, description="Radius of the local search around the desired base position, mm."
     )
-    search_step_mm: float = Field(4.0, gt=0.0, description="Grid step of that local search, mm.")
+    search_step_mm: float = Field(
+        4.0,
+        gt=0.0,
+        description="Grid step of that local search, mm; at least search_radius_mm / "
+        f"{MAX_SEARCH_STEPS} (the grid has at most (2 * {MAX_SEARCH_STEPS} + 1)^2 points).",
+    )
     trajectory_step_mm: float = Field(
-        5.0, gt=0.0, description="Spacing of the checked samples along the base trajectory, mm."
+        5.0,
+        ge=0.5,
+        description="Spacing of the checked samples along the base trajectory, mm (>= 0.5: "
+        "finer than the toe's clearance in its hole gains nothing and costs a check per sample).",
     )
     margin_mm: float = Field(
         0.0,
@@ -202,8 +215,22 @@ class BaseMotionConfig(StrictModel):
         "farther, for the goal's direction rounded to direction_bins headings, mm.",
     )
     direction_bins: int = Field(
-        64, ge=8, description="Headings a distant goal's direction is rounded to (full turn)."
+        64,
+        ge=8,
+        le=4096,
+        description="Headings a distant goal's direction is rounded to (full turn).",
     )
+
+    @model_validator(mode="after")
+    def _search_grid_bounded(self) -> BaseMotionConfig:
+        if self.search_radius_mm / self.search_step_mm > MAX_SEARCH_STEPS:
+            raise ValueError(
+                f"search_step_mm {self.search_step_mm:g} gives a search grid of more than "
+                f"{MAX_SEARCH_STEPS} steps per radius (allowed: search_step_mm >= "
+                f"search_radius_mm / {MAX_SEARCH_STEPS} = "
+                f"{self.search_radius_mm / MAX_SEARCH_STEPS:g} mm)"
+            )
+        return self
 
 
 LegName = Literal["lf", "rf", "rb", "lb"]
