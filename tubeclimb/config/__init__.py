@@ -5,8 +5,10 @@ from tubeclimb.config.base import (
     StrictModel,
     load_model,
     load_yaml,
+    read_text,
     resolve_path,
     runs_dir,
+    safe_load,
     validate,
 )
 
@@ -15,7 +17,9 @@ __all__ = [
     "StrictModel",
     "load_model",
     "load_yaml",
+    "read_text",
     "resolve_path",
     "runs_dir",
+    "safe_load",
     "validate",
 ]

@@ -10,8 +10,10 @@ is written. The rules, each a necessary condition of any episode:
 - a foot can step to another hole: every leg reaches, from its nominal foot, at least one other
   lattice point within its joint limits. With ``hole_diameter < pitch`` from the plate schema,
   the allowed pitch is therefore ``2 * toe.radius < hole_diameter < pitch`` and at most about
-  the feet's reach from their nominal place (for the reference robot about 120 mm on a square
-  lattice; the 27.43 mm CPR1000 pitch gives a few dozen actions per leg);
+  the feet's reach from their nominal place: for the reference robot (13 mm toe) the allowed
+  range is 13 mm < hole_diameter < pitch <= about 132 mm on a square lattice and about 148 mm
+  on a triangular one (at 132 mm each leg still has 8 actions; the 27.43 mm CPR1000 pitch
+  gives dozens);
 - the holes span the robot's nominal stance (the four feet at base_yaw_rad);
 - ``start_goal.start_region`` meets the base positions at which that stance lies on the plate.
 """
@@ -77,16 +79,16 @@ def _to_base_frame(xy: np.ndarray, yaw: float) -> np.ndarray:
 
 
 def _reach_from_nominal(leg: LegConfig) -> float:
-    """How far (mm) the toe of ``leg`` gets from its nominal foot, in its best direction."""
-    angles = np.linspace(0.0, 2 * math.pi, 720, endpoint=False)
-    radii = np.linspace(0.0, 2.0 * (leg.link1 + leg.link2), 2001)
-    best = 0.0
-    for a in angles:
-        ray = np.asarray(leg.nominal_foot) + radii[:, None] * np.array([math.cos(a), math.sin(a)])
-        ok = leg_ik(leg, ray)[2]
-        first_miss = int(np.argmin(ok)) if not ok.all() else len(radii)
-        best = max(best, float(radii[first_miss - 1]) if first_miss > 0 else 0.0)
-    return best
+    """How far (mm) the toe of ``leg`` gets from its nominal foot, in its best direction
+    (rays every degree, sampled every 0.1 % of twice the leg's length)."""
+    angles = np.linspace(0.0, 2 * math.pi, 360, endpoint=False)
+    radii = np.linspace(0.0, 2.0 * (leg.link1 + leg.link2), 1001)
+    rays = (np.asarray(leg.nominal_foot)
+            + radii[None, :, None] * np.column_stack([np.cos(angles), np.sin(angles)])[:, None])
+    ok = leg_ik(leg, rays.reshape(-1, 2))[2].reshape(len(angles), len(radii))
+    # Along each ray, the reach ends at the first unreachable sample.
+    first_miss = np.where(ok.all(axis=1), len(radii), np.argmin(ok, axis=1))
+    return float(radii[np.maximum(first_miss - 1, 0)].max())
 
 
 def _foot_can_step(plate: TubePlate, robot: RobotConfig, yaw: float, where: str) -> None:
