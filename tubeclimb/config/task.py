@@ -355,10 +355,10 @@ def load_task(path: str | Path) -> tuple[TaskConfig, Path]:
     """Load a task YAML; also return its folder, against which its plate/robot paths resolve.
 
     Beyond the schema, the robot must fit the plate (:mod:`tubeclimb.plate.fit`: the toe enters
-    a hole, a foot can step one pitch, the stance and the start region lie on the plate). That
-    check builds the plate, so it is imported here lazily, the one place where the config layer
-    calls the plate layer: every caller then learns of a misfit before anything is computed,
-    cached or written.
+    a hole, a foot can step to another hole, the stance and the start region lie on the plate).
+    The check builds the plate, so it is imported here lazily, the one place where the config
+    layer calls the plate layer: every caller then learns of a misfit before anything is
+    computed, cached or written.
     """
     from tubeclimb.plate.fit import check_task_fits
 
