@@ -66,8 +66,11 @@ def _preload_in_forkserver() -> None:
     for the fork and spawn start methods.
     """
     import multiprocessing
-    from multiprocessing import forkserver
 
+    try:
+        from multiprocessing import forkserver
+    except ImportError:  # a platform without the forkserver start method
+        return
     current = list(getattr(getattr(forkserver, "_forkserver", None), "_preload_modules", None)
                    or ["__main__"])
     if __name__ not in current:
