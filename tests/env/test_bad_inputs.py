@@ -80,6 +80,10 @@ TASK_CASES: dict[str, tuple[Callable[..., Any], tuple[str, ...]]] = {
                               ("reward.progress_weight", "1e+308", "1000")),
     "inline_plate_negative_pitch": (lambda tmp: _set("plate.lattice.pitch", -27.43),
                                     ("plate.lattice.pitch", "-27.43")),
+    "evaluation_case_off_plate": (
+        lambda tmp: _set("evaluation.episodes", [{"start": [300.0, 260.0], "goal": [9e3, 260.0]}]),
+        ("evaluation.episodes.0.goal", "9000", "allowed"),
+    ),
     "evaluation_seed_negative": (lambda tmp: _set("evaluation.seed", -1),
                                  ("evaluation.seed", "-1")),
     "boolean_for_a_number": (lambda tmp: _set("termination.max_steps", True),

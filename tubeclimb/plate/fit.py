@@ -15,7 +15,8 @@ is written. The rules, each a necessary condition of any episode:
   on a triangular one (at 132 mm each leg still has 8 actions; the 27.43 mm CPR1000 pitch
   gives dozens);
 - the holes span the robot's nominal stance (the four feet at base_yaw_rad);
-- ``start_goal.start_region`` meets the base positions at which that stance lies on the plate.
+- ``start_goal.start_region`` meets the base positions at which that stance lies on the plate,
+  and every explicit evaluation case starts and ends among them.
 """
 
 from __future__ import annotations
@@ -51,6 +52,7 @@ def check_task_fits(task: TaskConfig, base_dir: Path, source: str) -> None:
     _foot_can_step(plate, robot, task.base_yaw_rad, where)
     box = _stance_fits(plate, robot, task.base_yaw_rad, where)
     _start_region_meets(task, box, source)
+    _evaluation_cases_on_plate(task, box, source)
 
 
 def _toe_fits(plate: TubePlate, robot: RobotConfig, where: str) -> None:
@@ -150,3 +152,18 @@ def _start_region_meets(task: TaskConfig, box: tuple[float, float, float, float]
             f"the robot stands on the plate (allowed: a rectangle meeting [{allowed}] mm)"
         )
 
+
+
+def _evaluation_cases_on_plate(task: TaskConfig, box: tuple[float, float, float, float],
+                               source: str) -> None:
+    cases = task.evaluation.episodes or []
+    bx0, by0, bx1, by1 = box
+    allowed = ", ".join(f"{v:.0f}" for v in box)
+    for k, case in enumerate(cases):
+        for key, (x, y) in (("start", case.start), ("goal", case.goal)):
+            if not (bx0 <= x <= bx1 and by0 <= y <= by1):
+                raise ConfigError(
+                    f"{source}: evaluation.episodes.{k}.{key}: [{x:g}, {y:g}] mm is not a base "
+                    f"position at which the robot stands on the plate (allowed: within "
+                    f"[{allowed}] mm)"
+                )
