@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import pytest
 
 from tubeclimb.env import TubeClimbEnv
+from tubeclimb.env.world import World, build_world
 
 
 @pytest.fixture(scope="session")
@@ -17,3 +20,15 @@ def tiny_env() -> TubeClimbEnv:
 def default_env() -> TubeClimbEnv:
     """The default task, square_patch."""
     return TubeClimbEnv()
+
+
+@pytest.fixture(scope="session")
+def reference_world() -> Callable[[TubeClimbEnv], World]:
+    """``reference_world(env)``: the world of ``env``'s task on the numpy reference route
+    (``compiled_masks`` off), to compare the compiled route's results with."""
+
+    def build(env: TubeClimbEnv) -> World:
+        task = env.task.model_copy(update={"compiled_masks": False})
+        return build_world(task, env.world.base_dir)
+
+    return build

@@ -51,8 +51,7 @@ def test_evaluation_episodes_are_fixed_and_valid() -> None:
     env = TubeClimbEnv("tiny")
     cases = env.evaluation_episodes()
     assert len(cases) == env.task.evaluation.count
-    again = TubeClimbEnv("tiny")
-    again.world._eval = None  # force a recomputation from the seed
+    again = TubeClimbEnv("tiny")  # its own cases, recomputed from the seed
     for x, y in zip(cases, again.evaluation_episodes(), strict=True):
         assert x.same_as(y)
     lo, hi = env.task.start_goal.distance_mm

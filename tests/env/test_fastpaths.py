@@ -8,15 +8,8 @@ import numpy as np
 import pytest
 
 from tubeclimb.env import TubeClimbEnv
-from tubeclimb.env.metrics import EpisodeMetrics
-from tubeclimb.env.observation import FEET_SLICE, GOAL_SLICE, build_observation
-from tubeclimb.env.reward import (
-    centroid_distances,
-    max_progress,
-    max_progress_of,
-    motion_direction,
-)
-from tubeclimb.env.stepkernel import (
+from tubeclimb.env.compiled.sampler import CompiledEpisodeSampler
+from tubeclimb.env.compiled.step import (
     D_MAX,
     DISTANCE,
     L_CB,
@@ -25,9 +18,18 @@ from tubeclimb.env.stepkernel import (
     N_NUMBERS,
     PROGRESS,
     STRIDE,
-    observation_into,
+    build_observation_nb,
     split_trajectory,
-    step_geometry,
+    step_geometry_nb,
+)
+from tubeclimb.env.episodes import EpisodeSampler
+from tubeclimb.env.metrics import EpisodeMetrics
+from tubeclimb.env.observation import FEET_SLICE, GOAL_SLICE, build_observation
+from tubeclimb.env.reward import (
+    centroid_distances,
+    max_progress,
+    max_progress_of,
+    motion_direction,
 )
 from tubeclimb.geometry import point_segment_distance, to_base, triangle_margin
 from tubeclimb.planners.base_motion import straight_trajectory
@@ -70,7 +72,7 @@ def test_step_geometry_equals_reference_functions() -> None:
         before = m["feet"].copy()
         before[m["swing"]] = m["old"]
         feet = before.copy()
-        traj, dev = split_trajectory(step_geometry(
+        traj, dev = split_trajectory(step_geometry_nb(
             m["base"], m["goal"], m["fallback"], m["start"], feet, m["swing"], m["new_ij"],
             m["basis"], m["target"], m["offsets"], m["step"], out))
         np.testing.assert_array_equal(feet, m["feet"])
@@ -93,7 +95,7 @@ def test_step_geometry_equals_reference_functions() -> None:
         np.testing.assert_allclose(dev, want, rtol=0, atol=1e-9)
 
 
-def test_observation_into_equals_build_observation() -> None:
+def test_build_observation_nb_equals_build_observation() -> None:
     rng = np.random.default_rng(1)
     for _ in range(200):
         base, goal = rng.normal(0, 100, 2), rng.normal(0, 3000, 2)  # far goals get clipped
@@ -103,7 +105,7 @@ def test_observation_into_equals_build_observation() -> None:
         mask = rng.random(23) < 0.5
         want = build_observation(base, yaw, goal, feet, swing, mask, pitch, bound)
         got = np.full(want.shape, np.nan, dtype=np.float32)
-        observation_into(got, base, math.cos(yaw), math.sin(yaw), goal, feet, swing, mask,
+        build_observation_nb(got, base, math.cos(yaw), math.sin(yaw), goal, feet, swing, mask,
                          pitch, bound)
         np.testing.assert_array_equal(got, want)
 
@@ -148,14 +150,15 @@ def test_compiled_nominal_holes_equal_numpy_route(plugged: bool) -> None:
     on and off the plate and across plugged holes."""
     env = TubeClimbEnv("square_patch_plugged" if plugged else "triangular_patch")
     sampler = env.world.sampler
-    assert sampler.holes != sampler.holes_numpy  # the compiled route is in use
+    assert isinstance(sampler, CompiledEpisodeSampler)  # the compiled route is in use
     plate = env.world.plate_for(5) if plugged else env.world.plate
     x0, y0, x1, y1 = plate.bounds
     rng = np.random.default_rng(4)
     found = 0
     for _ in range(1500):
         feet = sampler._nominal_world + rng.uniform([x0 - 90, y0 - 90], [x1 + 90, y1 + 90])
-        got, want = sampler.holes(feet, plate), sampler.holes_numpy(feet, plate)
+        got = sampler.free_holes(feet, plate)
+        want = EpisodeSampler.free_holes(sampler, feet, plate)  # the reference
         assert (got is None) == (want is None)
         if want is not None:
             np.testing.assert_array_equal(got, want)

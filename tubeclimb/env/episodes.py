@@ -66,8 +66,11 @@ class EpisodeSampler:
     random plugging); ``feasible(base (M, 2), feet (M, 4, 2)) -> (M,) bool`` is the stance
     test (the environment's, so starts obey the same model as every step); ``accept(spec,
     plate)`` is an extra test the environment adds (the first swing leg must have a landable
-    foot-point). ``place`` replaces :meth:`place_numpy` and ``holes`` :meth:`holes_numpy`
-    (the same rules, compiled).
+    foot-point).
+
+    This class places starts with numpy, the reference route;
+    :class:`tubeclimb.env.compiled.sampler.CompiledEpisodeSampler` overrides :meth:`start_base`
+    and :meth:`free_holes` with their compiled twins (the same rules).
     """
 
     def __init__(
@@ -77,8 +80,6 @@ class EpisodeSampler:
         robot: Any,
         feasible: Callable[[FloatArray, FloatArray], NDArray[np.bool_]],
         plate_for: Callable[[int | None], Any],
-        place: Callable[[FloatArray, FloatArray, Any], FloatArray | None] | None = None,
-        holes: Callable[[FloatArray, Any], IntArray | None] | None = None,
     ) -> None:
         self.task = task
         self.base_plate = base_plate
@@ -95,20 +96,15 @@ class EpisodeSampler:
         #: The nominal feet rotated into the plate frame: ``+ centre`` is ``to_world(nominal,
         #: centre, yaw)`` to the bit, one array call instead of a dozen per start or goal draw.
         self._nominal_world = to_world(self._nominal, np.zeros(2), self.yaw)
-        #: ``place(feet_xy, centred, plate) -> base | None``: the start base of a stance
-        #: (:meth:`place_numpy`, or a compiled twin of it).
-        self.place = place if place is not None else self.place_numpy
-        #: ``holes(feet_xy (4, 2), plate) -> ij | None``: :meth:`holes_numpy` or its twin.
-        self.holes = holes if holes is not None else self.holes_numpy
 
     def nominal_holes(self, base_xy: FloatArray, plate: Any) -> IntArray | None:
         """The holes nearest the nominal feet around ``base_xy`` (mm): (4, 2) ij when they are
         four distinct free holes, else None (the test of start stances and goals alike)."""
-        return self.holes(self._nominal_world + base_xy, plate)
+        return self.free_holes(self._nominal_world + base_xy, plate)
 
-    def holes_numpy(self, feet_xy: FloatArray, plate: Any) -> IntArray | None:
+    def free_holes(self, feet_xy: FloatArray, plate: Any) -> IntArray | None:
         """The holes nearest the points ``feet_xy`` (4, 2) (mm) when they are four distinct
-        free holes, else None: the reference route of :attr:`holes`."""
+        free holes, else None."""
         feet_ij = plate.lattice.nearest_ij(feet_xy)
         if len({(int(i), int(j)) for i, j in feet_ij}) < 4:
             return None
@@ -130,15 +126,13 @@ class EpisodeSampler:
             return None
         feet_xy = plate.lattice.to_xy(feet_ij)
         centred = feet_xy.mean(axis=0) - self._nominal_mean
-        base = self.place(feet_xy, centred, plate)
+        base = self.start_base(feet_xy, centred, plate)
         return None if base is None else (base, feet_ij)
 
-    def place_numpy(self, feet_xy: FloatArray, centred: FloatArray, plate: Any
-                    ) -> FloatArray | None:
-        """The start base of feet ``feet_xy`` (4, 2) around ``centred`` (mm), or None.
-
-        The reference route of :attr:`place` (numpy, :mod:`tubeclimb.env.support`).
-        """
+    def start_base(self, feet_xy: FloatArray, centred: FloatArray, plate: Any
+                   ) -> FloatArray | None:
+        """The start base of feet ``feet_xy`` (4, 2) around ``centred`` (mm), or None (numpy,
+        :mod:`tubeclimb.env.support`)."""
         # A centred base has margin 0 in every support triangle (it lies on both diagonals):
         # shift the weight onto the first support triangle, as before any first swing.
         normals, offsets = support_halfplanes(feet_xy[None, 1:4], self.yaw, 0.0, self.threshold)

@@ -140,6 +140,18 @@ class TableFeasibility:
         self._split_gap = (self.clearance + 2 * 1.5 * cell) * 10.0
         self.exact_calls = 0
 
+    @property
+    def split_gap(self) -> float:
+        """Extent difference (0.1 mm) below which a split leg pair gets the exact test: the
+        clearance plus the extent error within a cell, both legs."""
+        return self._split_gap
+
+    @property
+    def link_pairs(self) -> tuple[NDArray[np.int64], ...]:
+        """The link pairs of the exact test as four index columns (K,): leg a, link of a
+        (0: hip-knee, 1: knee-foot), leg b, link of b."""
+        return self._link_pairs
+
     def _pairs_that_can_meet(self) -> list[tuple[int, int]]:
         """Leg pairs whose swept hip-knee-foot boxes (feasible cells) come within clearance."""
         rb = self.robot

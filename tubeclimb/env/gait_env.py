@@ -32,17 +32,18 @@ from numpy.typing import NDArray
 
 from tubeclimb.config.base import PROJECT_ROOT
 from tubeclimb.config.task import TaskConfig, load_task
+from tubeclimb.env.compiled.step import (
+    N_NUMBERS,
+    build_observation_nb,
+    split_trajectory,
+    step_geometry_nb,
+)
 from tubeclimb.env.episodes import EpisodeSpec
-from tubeclimb.env.masks import LandingTable, Reason
+from tubeclimb.env.masks import LandingTable
 from tubeclimb.env.metrics import EpisodeMetrics
 from tubeclimb.env.observation import observation_space
+from tubeclimb.env.reasons import Reason
 from tubeclimb.env.reward import RewardTerms, step_reward
-from tubeclimb.env.stepkernel import (
-    N_NUMBERS,
-    observation_into,
-    split_trajectory,
-    step_geometry,
-)
 from tubeclimb.env.termination import OscillationMonitor
 from tubeclimb.env.world import World, build_world
 
@@ -119,18 +120,21 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         self._leg_offsets = [np.ascontiguousarray(offsets_xy[valid[k]]) for k in range(4)]
         self._support_legs = [[leg for leg in range(4) if leg != k] for k in range(4)]
         self._cos_yaw, self._sin_yaw = math.cos(self.yaw), math.sin(self.yaw)
-        #: The step's numbers (:mod:`tubeclimb.env.stepkernel`), reused from step to step.
+        #: The step's numbers (:mod:`tubeclimb.env.compiled.step`), reused from step to step.
         self._numbers = np.empty(N_NUMBERS)
         self._table: LandingTable | None = None
         self._last_start: tuple[EpisodeSpec, Any, LandingTable] | None = None
+        #: The task's evaluation cases, computed on first use (per environment: the world is
+        #: shared and frozen).
+        self._eval: list[EpisodeSpec] | None = None
         self._plate: Any = self.world.plate
 
     # ------------------------------------------------------------------ public helpers
     def evaluation_episodes(self) -> list[EpisodeSpec]:
         """The task's fixed evaluation cases (``reset(options={"eval_index": i})`` plays one)."""
-        if self.world._eval is None:
-            self.world._eval = self.world.sampler.evaluation_episodes(self._start_ok)
-        return self.world._eval
+        if self._eval is None:
+            self._eval = self.world.sampler.evaluation_episodes(self._start_ok)
+        return self._eval
 
     def action_masks(self) -> NDArray[np.bool_]:
         """Landability flags of the current state (sb3-contrib's MaskablePPO convention)."""
@@ -214,7 +218,7 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         target = table.base_target[a].copy()
         numbers = self._numbers
         feet_new = self._feet_xy.copy()  # updated for the move below
-        trajectory, deviations = split_trajectory(step_geometry(
+        trajectory, deviations = split_trajectory(step_geometry_nb(
             self._base, self._goal, self._line_dir, self._start, feet_new, k, new_ij,
             self.oracle.basis, target, self._leg_offsets[k], self.world.planner.trajectory_step,
             numbers,
@@ -300,11 +304,11 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         return table.n_landable > 0
 
     def _obs(self) -> NDArray[np.float32]:
-        """:func:`~tubeclimb.env.observation.build_observation` of the state, compiled."""
+        """The observation of the state (:mod:`tubeclimb.env.observation`), compiled."""
         assert self._table is not None
         obs = np.empty(self.observation_space.shape, dtype=np.float32)
-        observation_into(obs, self._base, self._cos_yaw, self._sin_yaw, self._goal,
-                         self._feet_xy, self._swing, self._table.mask, self.pitch, self._bound)
+        build_observation_nb(obs, self._base, self._cos_yaw, self._sin_yaw, self._goal,
+                             self._feet_xy, self._swing, self._table.mask, self.pitch, self._bound)
         return obs
 
     def _invalid(self, a: int) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:

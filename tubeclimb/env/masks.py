@@ -33,12 +33,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from enum import IntEnum
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from tubeclimb.env.reasons import Reason
 from tubeclimb.env.support import (
     in_region,
     project_onto_region,
@@ -47,18 +47,21 @@ from tubeclimb.env.support import (
 )
 from tubeclimb.planners.base_motion import BaseMotionPlanner, BatchPlan
 
+__all__ = ["LandingOracle", "LandingTable", "PlateCodes", "Reason", "StanceFeasibility",
+           "memo_entry", "plan_landing_motions"]
+
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 #: Key rounding of relative positions, 1/mm (1 nm): far below any geometric tolerance.
-_KEY_SCALE = 1e6
+KEY_SCALE = 1e6
 #: Shift (in key units) before that rounding. Grid positions of the triangular lattice are
 #: multiples of pitch / 32 = 777812.5 nm: exactly halfway between two keys, where a last-bit
 #: difference in a position would split one relative state into two keys. A quarter unit
 #: moves every grid position a quarter unit away from a rounding boundary.
-_KEY_SHIFT = 0.25
+KEY_SHIFT = 0.25
 #: Distance (mm) of the far destination that stands for a distant goal's direction.
-_FAR = 10_000.0
+FAR = 10_000.0
 #: ``legs_ok(points (U, M, 2), stance (U,)) -> (U, M)``: every leg feasible with the base there.
 LegsOkFn = Callable[[FloatArray, IntArray], NDArray[np.bool_]]
 
@@ -93,20 +96,6 @@ def plan_landing_motions(
     return planner.plan_batch(
         current, yaw, support_feet, desired, legs_ok, desired=desired, endpoint_batch=stable
     )
-
-
-class Reason(IntEnum):
-    """Why a foot-point is not landable (first failing test); LANDABLE when it is."""
-
-    LANDABLE = 0
-    OUT_OF_WORKSPACE = 1
-    NO_HOLE = 2
-    PLUGGED = 3
-    KEEP_OUT = 4
-    OCCUPIED = 5
-    LANDING_INFEASIBLE = 6
-    NO_STABLE_REGION = 7
-    NO_BASE_MOTION = 8
 
 
 class LandingTable:
@@ -212,15 +201,25 @@ class PlateCodes:
         return out
 
 
+def memo_entry(rel: NDArray[np.int8], target: FloatArray, ref: FloatArray
+               ) -> tuple[IntArray, FloatArray]:
+    """The memo's arrays of a relative table: landable actions (``rel == 0``) and their targets
+    relative to the swing foot ``ref`` (mm)."""
+    landable = np.flatnonzero(rel == 0)
+    return landable, target[landable] - ref
+
+
 class LandingOracle:
     """Computes :class:`LandingTable` for the states of one task (robot, lattice, yaw, threshold).
 
     ``planner`` supplies the search grid and trajectory spacing (a
     :class:`~tubeclimb.planners.base_motion.BaseMotionPlanner`); ``feasibility`` is the
     geometric backend; ``keepouts`` the plate's zones (the memo is bypassed within
-    ``keepout_radius`` mm of them). ``compiled`` (needs a table-driven ``feasibility``) runs
-    stages 4-6 in :mod:`tubeclimb.env.kernel` wherever the tables decide alone; the numpy route
-    stays the reference and the fallback near keep-outs.
+    ``keepout_radius`` mm of them).
+
+    This class is the numpy route, the reference: every stage in vectorised numpy.
+    :class:`tubeclimb.env.compiled.oracle.CompiledLandingOracle` is the compiled route (the same
+    tables); :func:`tubeclimb.env.world.build_world` chooses one of the two, once per task.
     """
 
     def __init__(
@@ -242,7 +241,6 @@ class LandingOracle:
         near_goal: float = 110.0,
         direction_bins: int = 64,
         max_memo: int = 150_000,
-        compiled: bool = False,
     ) -> None:
         self.offsets = np.asarray(offsets, dtype=np.int64)
         self.leg_valid = np.asarray(leg_valid, dtype=bool)
@@ -265,23 +263,6 @@ class LandingOracle:
         self.near_goal = float(near_goal)
         self.direction_bins = int(direction_bins)
         self.max_memo = int(max_memo)
-        #: Compiled stages 4-6 (:class:`tubeclimb.env.kernel.KernelGeometry`), or None: numpy.
-        self.kernel: Any = None
-        #: :mod:`tubeclimb.env.kernel` once compiled masks are asked for (importing it loads
-        #: numba, which the numpy route does without).
-        self.kernel_module: Any = None
-        if compiled:
-            from tubeclimb.env import kernel as kernel_module
-            from tubeclimb.env.kernel import KernelGeometry
-
-            self.kernel_module = kernel_module
-
-            self.kernel = KernelGeometry(
-                feasibility, planner, yaw=self.yaw, rect_margin=self.rect_margin,
-                threshold=self.threshold, max_offset=max_offset,
-                nominal_offset=self.nominal_offset, basis=self.basis,
-                subdivisions=self.subdivisions,
-            )
         self._inv_basis = np.linalg.inv(self.basis)
         self._codes: dict[int, tuple[Any, PlateCodes]] = {}
         #: state key -> (plate-independent reasons (N,) int8, landable actions, their targets
@@ -319,7 +300,7 @@ class LandingOracle:
         """The motion destination of the base planner, and its key relative to ``ref_ij``.
 
         A goal farther than ``near_goal`` mm is seen through its direction, rounded to one of
-        ``direction_bins`` headings: the destination is a point ``_FAR`` mm away that way (the
+        ``direction_bins`` headings: the destination is a point ``FAR`` mm away that way (the
         desired point is then the stable region's extreme point toward the goal). A nearer goal
         is the destination itself, snapped to the refined lattice grid. Either way the
         destination is fixed by the relative state and a small integer key, which is what lets
@@ -331,7 +312,7 @@ class LandingOracle:
             step = 2.0 * math.pi / self.direction_bins
             q = round(math.atan2(dy, dx) / step) % self.direction_bins
             ang = q * step
-            dest = np.array([bx + _FAR * math.cos(ang), by + _FAR * math.sin(ang)])
+            dest = np.array([bx + FAR * math.cos(ang), by + FAR * math.sin(ang)])
             return dest, (0, q)
         grid = np.rint(goal @ self._inv_basis.T * self.subdivisions).astype(np.int64)
         dest = (grid / self.subdivisions) @ self.basis.T
@@ -347,8 +328,6 @@ class LandingOracle:
         ``feet_xy``: the feet's hole centres (``lattice.to_xy(feet_ij)``), when the caller
         keeps them (the environment does), to save converting them again.
         """
-        if self.kernel is not None:
-            return self._evaluate_compiled(plate, base, feet_ij, swing, goal, feet_xy)
         cand = feet_ij[swing] + self.offsets
         plate_codes = self.plate_codes(plate).lookup(cand)
         dest, ref, use_memo, key, entry = self._lookup(base, feet_ij, swing, goal)
@@ -375,15 +354,15 @@ class LandingOracle:
                             target)
 
     @staticmethod
-    def _memo_key(base: FloatArray, ref: FloatArray, feet_ij: IntArray, swing: int,
+    def memo_key(base: FloatArray, ref: FloatArray, feet_ij: IntArray, swing: int,
                   dest_key: tuple) -> tuple[int, ...]:
         """The relative state as 14 integers: the swing leg, the feet relative to the swing
-        foot (8), the base relative to it (2, in units of 1 / ``_KEY_SCALE`` mm) and the
-        destination key padded to 3 (the layout :func:`tubeclimb.env.kernel.state_key`
-        returns)."""
+        foot (8), the base relative to it (2, in units of 1 / ``KEY_SCALE`` mm) and the
+        destination key padded to 3 (the layout
+        :func:`tubeclimb.env.compiled.memo_key.memo_key_nb` returns)."""
         (bx, by), (rx, ry) = base.tolist(), ref.tolist()  # floats: numpy scalars are slow
-        rel_base = (round((bx - rx) * _KEY_SCALE + _KEY_SHIFT),
-                    round((by - ry) * _KEY_SCALE + _KEY_SHIFT))
+        rel_base = (round((bx - rx) * KEY_SCALE + KEY_SHIFT),
+                    round((by - ry) * KEY_SCALE + KEY_SHIFT))
         rel_feet = (feet_ij - feet_ij[swing]).ravel().tolist()
         return (swing, *rel_feet, *rel_base, *dest_key, *(0,) * (3 - len(dest_key)))
 
@@ -392,81 +371,19 @@ class LandingOracle:
         """Memoise a relative table: its reasons, landable actions and their relative targets."""
         if len(self.memo) >= self.max_memo:
             self.memo.clear()
-        if self.kernel is not None:  # the compiled route's twin of the two lines below
-            self.memo[key] = (rel, *self.kernel_module.memo_entry(rel, target, ref))
-            return
-        landable = np.flatnonzero(rel == 0)
-        self.memo[key] = (rel, landable, target[landable] - ref)
-
-    def _evaluate_compiled(
-        self, plate: Any, base: FloatArray, feet_ij: IntArray, swing: int, goal: FloatArray,
-        feet_xy: FloatArray | None,
-    ) -> LandingTable:
-        """:meth:`evaluate` with stages 1-6 and the result arrays in :mod:`.kernel`.
-
-        The same tables as the numpy route (tests compare them); a memo hit costs one compiled
-        call, a miss one more where the tables decide alone (no keep-out zone near), else the
-        numpy geometry between the compiled screening and finishing.
-        """
-        kn = self.kernel_module
-        n = self.n_actions
-        codes = self.plate_codes(plate)
-        dest, ref, use_memo, key, entry = self._lookup(base, feet_ij, swing, goal)
-        plate_c = np.empty(n, dtype=np.int8)
-        reasons = np.empty(n, dtype=np.int8)
-        mask = np.empty(n, dtype=bool)
-        target = np.empty((n, 2))
-        desired = np.empty((n, 2))
-        if entry is not None:
-            self.hits += 1
-            count = kn.hit_kernel(feet_ij, swing, self.offsets, codes.codes, codes.lo, *entry,
-                                  ref, plate_c, reasons, mask, target, desired)
-        else:
-            self.misses += 1
-            rel = np.empty(n, dtype=np.int8)
-            raw = np.empty((n, 2))
-            if feet_xy is None:
-                feet_xy = self.lattice.to_xy(feet_ij)
-            valid = self.leg_valid[swing]
-            if self.kernel.applies(base):
-                count = self.kernel.table(
-                    base, feet_ij, feet_xy, swing, dest, self.offsets, self.offsets_xy, valid,
-                    codes.codes, codes.lo, not use_memo,
-                    (rel, plate_c, desired, raw, reasons, mask, target))
-            else:
-                desired[:] = np.nan
-                raw[:] = np.nan
-                kn.screen_kernel(feet_ij, swing, self.offsets, valid, codes.codes, codes.lo, rel,
-                                 plate_c)
-                idx = kn.todo_indices(rel, plate_c, not use_memo)
-                if len(idx):
-                    self._numpy_geometry(base, feet_xy, swing, dest, idx, rel, desired, raw)
-                count = kn.finish_kernel(rel, plate_c, raw, reasons, mask, target)
-            if use_memo:
-                self._store(key, rel, raw, ref)
-        return LandingTable(swing, mask, reasons, feet_ij[swing].copy(), self.offsets, desired,
-                            target, count)
+        self.memo[key] = (rel, *memo_entry(rel, target, ref))
 
     def _lookup(self, base: FloatArray, feet_ij: IntArray, swing: int, goal: FloatArray
                 ) -> tuple[FloatArray, FloatArray, bool, tuple | None, tuple | None]:
-        """Destination, swing foot (mm), whether the memo applies, its key and entry (or None).
-
-        The compiled route gets all of it from one call (:func:`~.kernel.state_key`), the
-        numpy route from :meth:`destination` and :meth:`_memo_key`: the same numbers."""
+        """Destination, swing foot (mm), whether the memo applies, its key and entry (or None),
+        from :meth:`destination` and :meth:`memo_key`."""
         use_memo = self._memo_allowed(base)
-        if self.kernel is not None:
-            dest, ref = np.empty(2), np.empty(2)
-            key = self.kernel_module.state_key(
-                base, goal, feet_ij, swing, self.basis, self._inv_basis, self.near_goal,
-                self.direction_bins, float(self.subdivisions), _FAR, _KEY_SCALE, _KEY_SHIFT, dest,
-                ref)
-            return dest, ref, use_memo, key, self.memo.get(key) if use_memo else None
         ref_ij = feet_ij[swing]
         dest, dest_key = self.destination(base, goal, ref_ij)
         ref = self.basis @ ref_ij
         key = entry = None
         if use_memo:
-            key = self._memo_key(base, ref, feet_ij, swing, dest_key)
+            key = self.memo_key(base, ref, feet_ij, swing, dest_key)
             entry = self.memo.get(key)
         return dest, ref, use_memo, key, entry
 
@@ -498,12 +415,12 @@ class LandingOracle:
             todo &= free
         idx = np.flatnonzero(todo)
         if len(idx):
-            self._numpy_geometry(base, self.lattice.to_xy(feet_ij), swing, dest, idx, reasons,
+            self.landing_geometry(base, self.lattice.to_xy(feet_ij), swing, dest, idx, reasons,
                                  desired, target)
         return reasons, target, desired
 
     # ------------------------------------------------------------------ geometric stages
-    def _numpy_geometry(
+    def landing_geometry(
         self,
         base: FloatArray,
         feet_xy: FloatArray,
@@ -514,7 +431,8 @@ class LandingOracle:
         desired: FloatArray,
         target: FloatArray,
     ) -> None:
-        """Stages 4-6 by the numpy route (the reference, and the route near keep-outs)."""
+        """Stages 4-6 of candidates ``idx`` by numpy (the reference, and the compiled route's
+        fallback near keep-outs): ``reasons``, ``desired`` and ``target`` (N, ...) filled in."""
         feet_new = np.repeat(feet_xy[None], len(idx), axis=0)
         feet_new[:, swing] = feet_xy[swing] + self.offsets_xy[idx]
         land = self.feasibility.landing(base, feet_new)

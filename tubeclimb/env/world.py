@@ -4,13 +4,21 @@ Loading a plate, the robot and its workspace table and setting up the checkers c
 than an episode; vectorised training makes several environments of one task, and evaluation
 makes another. They share one :class:`World` (and therefore one landability memo, which is
 valid for all of them: it depends only on robot, lattice, yaw, threshold and planner).
+
+A :class:`World` is shared, so it is frozen: what an environment keeps for itself (its
+evaluation cases, its state) lives on the environment. What the world still changes are its
+caches, each a pure function of its key: the landability memo, the plates of plugging seeds,
+the PyBullet checker made on first use. Here too the route is chosen, once per task: the
+compiled landing oracle and episode sampler (:mod:`tubeclimb.env.compiled`) or their numpy
+references.
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
-from functools import lru_cache
+from collections.abc import Callable
+from dataclasses import InitVar, dataclass, field
+from functools import cached_property, lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -19,15 +27,18 @@ import numpy as np
 from tubeclimb.config.base import validate
 from tubeclimb.config.plate import PlateConfig
 from tubeclimb.config.task import TaskConfig, robot_path
-from tubeclimb.env.episodes import EpisodeSampler, EpisodeSpec
+from tubeclimb.env.episodes import EpisodeSampler
 from tubeclimb.env.fastcheck import TableFeasibility
 from tubeclimb.env.masks import LandingOracle
 from tubeclimb.geometry import to_world
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
 class World:
-    """Plate, robot, workspace, checkers, planner and landability oracle of one task."""
+    """Plate, robot, workspace, checkers, planner and landability oracle of one task.
+
+    ``make_sampler(world)`` builds the episode sampler, which needs :meth:`plate_for`.
+    """
 
     task: TaskConfig
     base_dir: Path
@@ -37,10 +48,12 @@ class World:
     checker: Any
     planner: Any
     oracle: LandingOracle
-    sampler: EpisodeSampler
+    make_sampler: InitVar[Callable[[World], EpisodeSampler]]
+    sampler: EpisodeSampler = field(init=False)
     _plates: dict[int | None, Any] = field(default_factory=dict)
-    _eval: list[EpisodeSpec] | None = None
-    _pybullet: Any = None
+
+    def __post_init__(self, make_sampler: Callable[[World], EpisodeSampler]) -> None:
+        object.__setattr__(self, "sampler", make_sampler(self))  # the frozen dataclass idiom
 
     def plate_for(self, seed: int | None) -> Any:
         """The plate of an episode: the task's plate, plus random plugging drawn from ``seed``."""
@@ -69,11 +82,13 @@ class World:
 
     def pybullet_checker(self) -> Any:
         """The PyBullet stance checker (DIRECT), created on first use."""
-        if self._pybullet is None:
-            from tubeclimb.robot.pybullet_check import PyBulletStanceChecker
-
-            self._pybullet = PyBulletStanceChecker(self.robot, self.plate.keepouts)
         return self._pybullet
+
+    @cached_property
+    def _pybullet(self) -> Any:
+        from tubeclimb.robot.pybullet_check import PyBulletStanceChecker
+
+        return PyBulletStanceChecker(self.robot, self.plate.keepouts)
 
 
 def _load_plate(task: TaskConfig, base_dir: Path) -> Any:
@@ -122,7 +137,7 @@ def _cached_world(task_json: str, base_dir: str) -> World:
         robot, StanceChecker(robot), yaw, exact=checker, keepouts=plate.keepouts,
         keepout_radius=reach,
     )
-    oracle = LandingOracle(
+    settings: dict[str, Any] = dict(
         offsets=workspace.offsets,
         leg_valid=workspace.leg_valid,
         lattice=plate.lattice,
@@ -137,9 +152,25 @@ def _cached_world(task_json: str, base_dir: str) -> World:
         near_goal=bm.near_goal_mm,
         direction_bins=bm.direction_bins,
         nominal_offset=to_world(np.mean(robot.nominal_feet, axis=0), np.zeros(2), yaw),
-        compiled=task.compiled_masks,
     )
-    world = World(
+    make_sampler: Callable[[World], EpisodeSampler]
+    if task.compiled_masks:  # the route, chosen once: compiled twins of the numpy reference
+        from tubeclimb.env.compiled.oracle import CompiledLandingOracle
+        from tubeclimb.env.compiled.sampler import CompiledEpisodeSampler
+
+        compiled = CompiledLandingOracle(**settings)
+        oracle: LandingOracle = compiled
+
+        def make_sampler(world: World) -> EpisodeSampler:
+            return CompiledEpisodeSampler(task, plate, robot, feasibility.feasible,
+                                          world.plate_for, oracle=compiled)
+    else:
+        oracle = LandingOracle(**settings)
+
+        def make_sampler(world: World) -> EpisodeSampler:
+            return EpisodeSampler(task, plate, robot, feasibility.feasible, world.plate_for)
+
+    return World(
         task=task,
         base_dir=root,
         plate=plate,
@@ -148,18 +179,5 @@ def _cached_world(task_json: str, base_dir: str) -> World:
         checker=checker,
         planner=planner,
         oracle=oracle,
-        sampler=None,  # type: ignore[arg-type]  (set below: it needs world.plate_for)
+        make_sampler=make_sampler,
     )
-    feasible = oracle.feasibility.feasible
-    place = holes = None
-    if oracle.kernel is not None:  # the start placement compiled, with the mask's helpers
-        kernel, threshold = oracle.kernel, float(task.stability_threshold_mm)
-
-        def place(feet_xy: np.ndarray, centred: np.ndarray, plate: Any) -> np.ndarray | None:
-            return kernel.start_base(feet_xy, centred, threshold, feasible)
-
-        def holes(feet_xy: np.ndarray, plate: Any) -> np.ndarray | None:
-            return kernel.nominal_holes(feet_xy, oracle.plate_codes(plate))
-
-    world.sampler = EpisodeSampler(task, plate, robot, feasible, world.plate_for, place, holes)
-    return world

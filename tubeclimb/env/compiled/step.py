@@ -22,18 +22,18 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from tubeclimb.env.kernel import triangle_margin_of
+from tubeclimb.env.compiled.support import triangle_margin_nb
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
-#: Entries of :func:`step_geometry`'s ``out``.
+#: Entries of :func:`step_geometry_nb`'s ``out``.
 PROGRESS, D_MAX, MARGIN, L_CB, L_CL, DISTANCE, STRIDE = range(7)
 N_NUMBERS = 7
 
 
 @numba.njit(cache=True)
-def step_geometry(
+def step_geometry_nb(
     base: FloatArray, goal: FloatArray, fallback: FloatArray, start: FloatArray,
     feet_xy: FloatArray, swing: int, new_ij: IntArray, basis: FloatArray, target: FloatArray,
     leg_offsets: FloatArray, trajectory_step: float, out: FloatArray,
@@ -84,7 +84,7 @@ def step_geometry(
             tri[v, 0], tri[v, 1] = feet_new[leg, 0], feet_new[leg, 1]
             v += 1
     tx, ty = target[0], target[1]
-    out[MARGIN] = triangle_margin_of(tx, ty, tri)
+    out[MARGIN] = triangle_margin_nb(tx, ty, tri)
     cx = ((tri[0, 0] + tri[1, 0]) + tri[2, 0]) / 3.0
     cy = ((tri[0, 1] + tri[1, 1]) + tri[2, 1]) / 3.0
     out[L_CB] = math.hypot(cx - tx, cy - ty)
@@ -117,13 +117,13 @@ def step_geometry(
 
 
 def split_trajectory(both: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """:func:`step_geometry`'s array as (trajectory (K + 1, 2), deviations (K,)) views."""
+    """:func:`step_geometry_nb`'s array as (trajectory (K + 1, 2), deviations (K,)) views."""
     n = both.shape[0] // 2
     return both[: n + 1], both[n + 1 :, 0]
 
 
 @numba.njit(cache=True)
-def observation_into(
+def build_observation_nb(
     obs: NDArray[np.float32], base: FloatArray, c: float, s: float, goal: FloatArray,
     feet_xy: FloatArray, swing: int, mask: NDArray[np.bool_], pitch: float, bound: float,
 ) -> None:
