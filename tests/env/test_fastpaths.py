@@ -24,11 +24,11 @@ from tubeclimb.env.compiled.step import (
 )
 from tubeclimb.env.episodes import EpisodeSampler
 from tubeclimb.env.metrics import EpisodeMetrics
-from tubeclimb.env.observation import FEET_SLICE, GOAL_SLICE, build_observation
-from tubeclimb.env.reward import (
+from tubeclimb.env.observation import FEET_SLICE, GOAL_SLICE
+from tubeclimb.env.reference import (
+    build_observation,
     centroid_distances,
     max_progress,
-    max_progress_of,
     motion_direction,
 )
 from tubeclimb.geometry import point_segment_distance, to_base, triangle_margin
@@ -79,7 +79,8 @@ def test_step_geometry_equals_reference_functions() -> None:
         u = motion_direction(m["base"], m["goal"], m["fallback"])
         move = m["feet"][m["swing"]] - m["old"]
         assert out[PROGRESS] == pytest.approx(float(move @ u), abs=1e-9)
-        assert out[D_MAX] == pytest.approx(max_progress_of(m["offsets"], u), rel=1e-12)
+        every = np.ones(len(m["offsets"]), dtype=bool)
+        assert out[D_MAX] == pytest.approx(max_progress(m["offsets"], every, u), rel=1e-12)
         support = m["feet"][[leg for leg in range(4) if leg != nxt]]
         assert out[MARGIN] == pytest.approx(float(triangle_margin(m["target"], support)),
                                             abs=1e-9)
@@ -135,13 +136,14 @@ def test_episode_deviations_equal_point_segment_distance() -> None:
     assert m.deviations[1:] == pytest.approx(want.tolist(), abs=1e-12)
 
 
-def test_max_progress_of_selected_offsets() -> None:
-    rng = np.random.default_rng(3)
-    offsets = rng.normal(0, 50, (40, 2))
-    valid = rng.random(40) < 0.6
-    u = np.array([0.6, 0.8])
-    assert max_progress_of(offsets[valid], u) == max_progress(offsets, valid, u)
-    assert max_progress_of(offsets[valid], u) == pytest.approx(float((offsets[valid] @ u).max()))
+def test_max_progress_by_hand() -> None:
+    """``d_max`` on offsets whose projections are easy to see: the best forward offset; the
+    longest valid offset when none moves forward; 1 mm without any valid offset."""
+    offsets = np.array([[30.0, 40.0], [-10.0, 0.0], [0.0, -20.0], [100.0, 100.0]])
+    u = np.array([0.6, 0.8])  # projections 50, -6, -16, 140
+    assert max_progress(offsets, np.array([True, True, True, False]), u) == pytest.approx(50.0)
+    assert max_progress(offsets, np.array([False, True, True, False]), u) == pytest.approx(20.0)
+    assert max_progress(offsets, np.zeros(4, dtype=bool), u) == 1.0
 
 
 @pytest.mark.parametrize("plugged", [False, True])

@@ -7,13 +7,13 @@ import pytest
 
 from tubeclimb.config.task import RewardConfig
 from tubeclimb.env import TubeClimbEnv
-from tubeclimb.env.reward import (
+from tubeclimb.env.reference import (
     centroid_distances,
     max_progress,
     motion_direction,
     point_line_distance,
-    step_reward,
 )
+from tubeclimb.env.reward import step_reward
 
 
 def test_constructed_stance_by_hand() -> None:

@@ -21,11 +21,14 @@ Per step, with ``u`` the unit vector from the base (at the start of the step) to
   stays on the path keeps the robot from drifting.
 Both stability terms are penalties (subtracted, weights >= 0) normalised by the pitch so the
 coefficients mean the same on every plate.
+
+The environment computes these inputs in compiled code (:mod:`tubeclimb.env.compiled.step`);
+their definitions in plain numpy, which the tests hold the compiled code to, are in
+:mod:`tubeclimb.env.reference`.
 """
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
@@ -68,61 +71,6 @@ class RewardTerms(NamedTuple):
             "terminal": self.terminal,
             "total": self.total,
         }
-
-
-def motion_direction(base: FloatArray, goal: FloatArray, fallback: FloatArray) -> FloatArray:
-    """Unit vector from ``base`` to ``goal``; ``fallback`` (a unit vector) when they coincide.
-
-    Plain floats: per step this is a 2-vector, for which numpy's call overhead is most of the
-    cost.
-    """
-    dx, dy = float(goal[0]) - float(base[0]), float(goal[1]) - float(base[1])
-    norm = math.hypot(dx, dy)
-    if norm < 1e-9:
-        return np.asarray(fallback, dtype=np.float64)
-    return np.array([dx / norm, dy / norm])
-
-
-def max_progress(offsets_xy: FloatArray, valid: NDArray[np.bool_], direction: FloatArray) -> float:
-    """``d_max``: the largest displacement along ``direction`` among the leg's valid offsets (mm).
-
-    If no valid offset moves forward at all (never on a sane workspace), the longest offset is
-    used so the progress term stays bounded.
-    """
-    return max_progress_of(offsets_xy[valid], direction)
-
-
-def max_progress_of(valid_offsets_xy: FloatArray, direction: FloatArray) -> float:
-    """:func:`max_progress` over the leg's valid offsets (K, 2) already selected (mm).
-
-    The environment selects them once per leg instead of at every step.
-    """
-    along = valid_offsets_xy @ direction
-    if along.size and float(along.max()) > 1e-9:
-        return float(along.max())
-    lengths = np.linalg.norm(valid_offsets_xy, axis=-1) if along.size else np.ones(1)
-    return float(max(lengths.max(), 1e-9))
-
-
-def point_line_distance(point: FloatArray, line_a: FloatArray, line_b: FloatArray) -> float:
-    """Distance (mm) from ``point`` to the infinite line through ``line_a`` and ``line_b``."""
-    ax, ay = float(line_a[0]), float(line_a[1])
-    dx, dy = float(line_b[0]) - ax, float(line_b[1]) - ay
-    rx, ry = float(point[0]) - ax, float(point[1]) - ay
-    norm = math.hypot(dx, dy)
-    if norm < 1e-9:
-        return math.hypot(rx, ry)
-    return abs(dx * ry - dy * rx) / norm
-
-
-def centroid_distances(
-    support_tri: FloatArray, base: FloatArray, line_a: FloatArray, line_b: FloatArray
-) -> tuple[float, float]:
-    """``(l_cb, l_cl)`` in mm for the support triangle (3, 2) and the base after the motion."""
-    (ax, ay), (bx, by), (cx, cy) = np.asarray(support_tri, dtype=np.float64).tolist()
-    centroid = (((ax + bx) + cx) / 3.0, ((ay + by) + cy) / 3.0)
-    l_cb = math.hypot(centroid[0] - float(base[0]), centroid[1] - float(base[1]))
-    return l_cb, point_line_distance(centroid, line_a, line_b)  # type: ignore[arg-type]
 
 
 def step_reward(

@@ -27,6 +27,8 @@ import numpy as np
 from tubeclimb.config.base import validate
 from tubeclimb.config.plate import PlateConfig
 from tubeclimb.config.task import TaskConfig, robot_path
+from tubeclimb.env.compiled.oracle import CompiledLandingOracle
+from tubeclimb.env.compiled.sampler import CompiledEpisodeSampler
 from tubeclimb.env.episodes import EpisodeSampler
 from tubeclimb.env.fastcheck import TableFeasibility
 from tubeclimb.env.masks import LandingOracle
@@ -155,9 +157,6 @@ def _cached_world(task_json: str, base_dir: str) -> World:
     )
     make_sampler: Callable[[World], EpisodeSampler]
     if task.compiled_masks:  # the route, chosen once: compiled twins of the numpy reference
-        from tubeclimb.env.compiled.oracle import CompiledLandingOracle
-        from tubeclimb.env.compiled.sampler import CompiledEpisodeSampler
-
         compiled = CompiledLandingOracle(**settings)
         oracle: LandingOracle = compiled
 

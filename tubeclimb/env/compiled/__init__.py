@@ -25,6 +25,6 @@ Modules, in the order a landing is checked:
 - :mod:`.oracle`, :mod:`.sampler`: the compiled routes of the landing oracle and of the
   episode sampler, chosen once where the world is built (:mod:`tubeclimb.env.world`).
 
-Compiled once per machine (``cache=True``). Importing this package imports no numba; each
-module does.
+Compiled once per machine (``cache=True``). The environment always imports :mod:`.step`, so
+numba is loaded with :mod:`tubeclimb.env` whichever route a task takes.
 """

@@ -1,10 +1,11 @@
 """The per-step numbers of the environment in two compiled calls: the move's geometry (reward
 inputs and metrics) and the observation vector.
 
-The definitions live in plain Python: :mod:`tubeclimb.env.reward` (progress ``d``, ``d_max``,
-centroid distances), :mod:`tubeclimb.env.metrics` (stride, deviation),
-:func:`tubeclimb.geometry.triangle_margin` (stability margin) and
-:func:`tubeclimb.env.observation.build_observation` (the layout). This module computes the same
+The definitions live in plain Python: :mod:`tubeclimb.env.reference` (progress ``d``,
+``d_max``, centroid distances, the observation vector; the meaning of each in
+:mod:`tubeclimb.env.reward` and :mod:`tubeclimb.env.observation`),
+:mod:`tubeclimb.env.metrics` (stride, deviation) and
+:func:`tubeclimb.geometry.triangle_margin` (stability margin). This module computes the same
 quantities with the same formulas; tests compare the two routes on many steps. Why compile
 them: on this class of machine one line of interpreted Python costs ~0.1-0.3 us, and a step
 needs ~150 such lines of small-vector arithmetic, which cost more than the whole landing mask
@@ -65,7 +66,7 @@ def step_geometry_nb(
         ux, uy = dx / norm, dy / norm
     nx, ny = feet_new[swing, 0], feet_new[swing, 1]
     out[PROGRESS] = (nx - ox) * ux + (ny - oy) * uy
-    # max_progress_of: the largest displacement along u among the leg's offsets
+    # max_progress: the largest displacement along u among the leg's valid offsets
     best = -np.inf
     for r in range(leg_offsets.shape[0]):
         best = max(best, leg_offsets[r, 0] * ux + leg_offsets[r, 1] * uy)
@@ -127,7 +128,7 @@ def build_observation_nb(
     obs: NDArray[np.float32], base: FloatArray, c: float, s: float, goal: FloatArray,
     feet_xy: FloatArray, swing: int, mask: NDArray[np.bool_], pitch: float, bound: float,
 ) -> None:
-    """:func:`tubeclimb.env.observation.build_observation` into ``obs`` (16 + N,), float32.
+    """:func:`tubeclimb.env.reference.build_observation` into ``obs`` (16 + N,), float32.
 
     ``c``, ``s``: cos and sin of the base yaw.
     """
