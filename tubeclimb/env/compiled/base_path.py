@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from tubeclimb.env.compiled.jit import TOL, no_refcount
+from tubeclimb.env.compiled.jit import TOL, inline, no_refcount
 from tubeclimb.env.compiled.stance import feasible_nb
 from tubeclimb.env.compiled.support import in_region_nb
 
@@ -48,7 +48,7 @@ def trajectory_feasible_nb(bx: float, by: float, ex: float, ey: float, step: flo
 
 
 
-@no_refcount
+@inline  # into landing_geometry_nb, whose code it was: compiled there, without refcounts
 def plan_landing_motions_nb(
     bx: float, by: float, px: float, py: float, sup: FloatArray, nrm: FloatArray,
     off: FloatArray, c: float, s: float, margin: float, grid: FloatArray, step: float,
