@@ -19,8 +19,8 @@ IntArray = NDArray[np.int64]
 
 @no_refcount
 def memo_key_nb(base: FloatArray, goal: FloatArray, feet_ij: IntArray, swing: int,
-              basis: FloatArray, inv: FloatArray, near_goal: float, bins: int, sub: float,
-              far: float, key_scale: float, key_shift: float, dest: FloatArray, ref: FloatArray
+                basis: FloatArray, inv: FloatArray, near_goal: float, bins: int, sub: float,
+                far: float, key_scale: float, key_shift: float, dest: FloatArray, ref: FloatArray
               ) -> tuple[int, int, int, int, int, int, int, int, int, int, int, int, int, int]:
     """``LandingOracle.destination`` into ``dest`` (2,), the swing foot's centre into ``ref``
     (2,), and ``LandingOracle.memo_key``'s 14 integers (all mm; see those methods)."""

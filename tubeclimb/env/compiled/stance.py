@@ -42,8 +42,8 @@ def exact_reciprocal(x: float) -> float:
 
 @inline
 def feasible_nb(bx: float, by: float, c: float, s: float, feet: FloatArray, legs: FloatArray,
-              consts: FloatArray, table: NDArray[np.int16],
-              split: IntArray, links: IntArray, work: FloatArray, first: int = 0) -> bool:
+                consts: FloatArray, table: NDArray[np.int16],
+                split: IntArray, links: IntArray, work: FloatArray, first: int = 0) -> bool:
     """``TableFeasibility.feasible`` of one stance: base (bx, by), feet (4, 2), plate frame.
 
     ``table`` (4, W0, W1) is :func:`stance_table`: the leg's x extent where its cell is

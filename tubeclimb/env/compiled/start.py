@@ -67,8 +67,8 @@ def start_base_nb(feet_xy: FloatArray, centre: FloatArray, c: float, s: float,
 
 @no_refcount
 def free_holes_nb(points: FloatArray, basis: FloatArray, inv: FloatArray,
-                         codes: NDArray[np.int8], lo: IntArray, out: IntArray) -> bool:
-    """``EpisodeSampler.nominal_holes`` of the nominal feet ``points`` (4, 2) (mm): each
+                  codes: NDArray[np.int8], lo: IntArray, out: IntArray) -> bool:
+    """``EpisodeSampler.free_holes`` of the points ``points`` (4, 2) (mm): each
     point's nearest lattice point into ``out`` (4, 2) (``Lattice.nearest_ij``'s rule: the
     nearest corner of the cell holding it, the first in corner order on a tie), and whether
     they are four distinct free holes (code 0 in the :class:`~tubeclimb.env.masks.PlateCodes`

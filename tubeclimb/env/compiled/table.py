@@ -28,7 +28,7 @@ OCCUPIED = int(Reason.OCCUPIED)
 
 @no_refcount
 def plate_codes_nb(feet_ij: IntArray, swing: int, offsets: IntArray, codes: NDArray[np.int8],
-                 lo: IntArray, plate: NDArray[np.int8]) -> None:
+                   lo: IntArray, plate: NDArray[np.int8]) -> None:
     """Stage 2: the plate's own code of every target hole into ``plate`` (N,), from the
     :class:`tubeclimb.env.masks.PlateCodes` grid ``codes`` with corner ``lo`` (NO_HOLE off it)."""
     n0, n1 = codes.shape
@@ -82,7 +82,7 @@ def _final_reason(rel: int, plate: int) -> int:
 
 @no_refcount
 def finish_table_nb(rel: NDArray[np.int8], plate: NDArray[np.int8], raw_target: FloatArray,
-                  reasons: NDArray[np.int8], mask: NDArray[np.bool_], target: FloatArray) -> int:
+                    reasons: NDArray[np.int8], mask: NDArray[np.bool_], target: FloatArray) -> int:
     """Final ``reasons``, ``mask`` and ``target`` (``raw_target`` where landable, else NaN)
     from the relative reasons and the plate's codes; returns the number of landable actions."""
     count = 0
