@@ -86,7 +86,7 @@ class EpisodeSampler:
         self.robot = robot
         self.feasible = feasible
         self.plate_for = plate_for
-        #: Names the task in one-line errors; the environment sets the task file's path.
+        #: Names the task in one-line errors (an environment passes its task file's path).
         self.source = f"task {task.name}"
         self.yaw = float(task.base_yaw_rad)
         self.threshold = float(task.stability_threshold_mm)
@@ -181,9 +181,11 @@ class EpisodeSampler:
         )
 
     def evaluation_episodes(
-        self, accept: Callable[[EpisodeSpec, Any], bool] | None = None
+        self, accept: Callable[[EpisodeSpec, Any], bool] | None = None, source: str | None = None
     ) -> list[EpisodeSpec]:
-        """The task's fixed evaluation cases, identical on every call and machine."""
+        """The task's fixed evaluation cases, identical on every call and machine; ``source``
+        names the task in errors (default :attr:`source`)."""
+        source = self.source if source is None else source
         ev = self.task.evaluation
         if ev.episodes is None:
             rng = np.random.default_rng(ev.seed)
@@ -196,11 +198,11 @@ class EpisodeSampler:
             if case.feet is None:
                 stance = self.stance_at(start, plate)
             else:
-                feet_ij = start_holes(case.feet, plate, f"{self.source}: evaluation.episodes.{k}")
+                feet_ij = start_holes(case.feet, plate, f"{source}: evaluation.episodes.{k}")
                 stance = self.stance_with(start, feet_ij, plate)
             if stance is None:
                 raise ConfigError(
-                    f"{self.source}: evaluation.episodes.{k}.start: no valid stance "
+                    f"{source}: evaluation.episodes.{k}.start: no valid stance "
                     f"around {case.start} mm on this plate"
                 )
             out.append(EpisodeSpec(stance[0], stance[1], np.asarray(case.goal, float), seed))

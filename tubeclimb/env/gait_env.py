@@ -100,7 +100,8 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         self.task = task
         self.render_mode = render_mode
         self.world: World = build_world(task, base_dir)
-        self.world.sampler.source = source
+        #: Names the task in one-line errors (the file, or ``task <name>``).
+        self.task_source = source
         self.oracle = self.world.oracle
         self.lattice = self.world.plate.lattice
         self.pitch = float(self.lattice.pitch)
@@ -133,7 +134,7 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
     def evaluation_episodes(self) -> list[EpisodeSpec]:
         """The task's fixed evaluation cases (``reset(options={"eval_index": i})`` plays one)."""
         if self._eval is None:
-            self._eval = self.world.sampler.evaluation_episodes(self._start_ok)
+            self._eval = self.world.sampler.evaluation_episodes(self._start_ok, self.task_source)
         return self._eval
 
     def action_masks(self) -> NDArray[np.bool_]:
