@@ -8,15 +8,8 @@ import numpy as np
 import pytest
 
 from tubeclimb.env import TubeClimbEnv
-from tubeclimb.env.metrics import EpisodeMetrics
-from tubeclimb.env.observation import FEET_SLICE, GOAL_SLICE, build_observation
-from tubeclimb.env.reward import (
-    centroid_distances,
-    max_progress,
-    max_progress_of,
-    motion_direction,
-)
-from tubeclimb.env.stepkernel import (
+from tubeclimb.env.compiled.sampler import CompiledEpisodeSampler
+from tubeclimb.env.compiled.step import (
     D_MAX,
     DISTANCE,
     L_CB,
@@ -25,9 +18,18 @@ from tubeclimb.env.stepkernel import (
     N_NUMBERS,
     PROGRESS,
     STRIDE,
-    observation_into,
+    build_observation_nb,
     split_trajectory,
-    step_geometry,
+    step_geometry_nb,
+)
+from tubeclimb.env.episodes import EpisodeSampler
+from tubeclimb.env.metrics import EpisodeMetrics
+from tubeclimb.env.observation import FEET_SLICE, GOAL_SLICE
+from tubeclimb.env.reference import (
+    build_observation,
+    centroid_distances,
+    max_progress,
+    motion_direction,
 )
 from tubeclimb.geometry import point_segment_distance, to_base, triangle_margin
 from tubeclimb.planners.base_motion import straight_trajectory
@@ -70,14 +72,15 @@ def test_step_geometry_equals_reference_functions() -> None:
         before = m["feet"].copy()
         before[m["swing"]] = m["old"]
         feet = before.copy()
-        traj, dev = split_trajectory(step_geometry(
+        traj, dev = split_trajectory(step_geometry_nb(
             m["base"], m["goal"], m["fallback"], m["start"], feet, m["swing"], m["new_ij"],
             m["basis"], m["target"], m["offsets"], m["step"], out))
         np.testing.assert_array_equal(feet, m["feet"])
         u = motion_direction(m["base"], m["goal"], m["fallback"])
         move = m["feet"][m["swing"]] - m["old"]
         assert out[PROGRESS] == pytest.approx(float(move @ u), abs=1e-9)
-        assert out[D_MAX] == pytest.approx(max_progress_of(m["offsets"], u), rel=1e-12)
+        every = np.ones(len(m["offsets"]), dtype=bool)
+        assert out[D_MAX] == pytest.approx(max_progress(m["offsets"], every, u), rel=1e-12)
         support = m["feet"][[leg for leg in range(4) if leg != nxt]]
         assert out[MARGIN] == pytest.approx(float(triangle_margin(m["target"], support)),
                                             abs=1e-9)
@@ -93,7 +96,7 @@ def test_step_geometry_equals_reference_functions() -> None:
         np.testing.assert_allclose(dev, want, rtol=0, atol=1e-9)
 
 
-def test_observation_into_equals_build_observation() -> None:
+def test_build_observation_nb_equals_build_observation() -> None:
     rng = np.random.default_rng(1)
     for _ in range(200):
         base, goal = rng.normal(0, 100, 2), rng.normal(0, 3000, 2)  # far goals get clipped
@@ -103,7 +106,7 @@ def test_observation_into_equals_build_observation() -> None:
         mask = rng.random(23) < 0.5
         want = build_observation(base, yaw, goal, feet, swing, mask, pitch, bound)
         got = np.full(want.shape, np.nan, dtype=np.float32)
-        observation_into(got, base, math.cos(yaw), math.sin(yaw), goal, feet, swing, mask,
+        build_observation_nb(got, base, math.cos(yaw), math.sin(yaw), goal, feet, swing, mask,
                          pitch, bound)
         np.testing.assert_array_equal(got, want)
 
@@ -133,13 +136,14 @@ def test_episode_deviations_equal_point_segment_distance() -> None:
     assert m.deviations[1:] == pytest.approx(want.tolist(), abs=1e-12)
 
 
-def test_max_progress_of_selected_offsets() -> None:
-    rng = np.random.default_rng(3)
-    offsets = rng.normal(0, 50, (40, 2))
-    valid = rng.random(40) < 0.6
-    u = np.array([0.6, 0.8])
-    assert max_progress_of(offsets[valid], u) == max_progress(offsets, valid, u)
-    assert max_progress_of(offsets[valid], u) == pytest.approx(float((offsets[valid] @ u).max()))
+def test_max_progress_by_hand() -> None:
+    """``d_max`` on offsets whose projections are easy to see: the best forward offset; the
+    longest valid offset when none moves forward; 1 mm without any valid offset."""
+    offsets = np.array([[30.0, 40.0], [-10.0, 0.0], [0.0, -20.0], [100.0, 100.0]])
+    u = np.array([0.6, 0.8])  # projections 50, -6, -16, 140
+    assert max_progress(offsets, np.array([True, True, True, False]), u) == pytest.approx(50.0)
+    assert max_progress(offsets, np.array([False, True, True, False]), u) == pytest.approx(20.0)
+    assert max_progress(offsets, np.zeros(4, dtype=bool), u) == 1.0
 
 
 @pytest.mark.parametrize("plugged", [False, True])
@@ -148,14 +152,15 @@ def test_compiled_nominal_holes_equal_numpy_route(plugged: bool) -> None:
     on and off the plate and across plugged holes."""
     env = TubeClimbEnv("square_patch_plugged" if plugged else "triangular_patch")
     sampler = env.world.sampler
-    assert sampler.holes != sampler.holes_numpy  # the compiled route is in use
+    assert isinstance(sampler, CompiledEpisodeSampler)  # the compiled route is in use
     plate = env.world.plate_for(5) if plugged else env.world.plate
     x0, y0, x1, y1 = plate.bounds
     rng = np.random.default_rng(4)
     found = 0
     for _ in range(1500):
         feet = sampler._nominal_world + rng.uniform([x0 - 90, y0 - 90], [x1 + 90, y1 + 90])
-        got, want = sampler.holes(feet, plate), sampler.holes_numpy(feet, plate)
+        got = sampler.free_holes(feet, plate)
+        want = EpisodeSampler.free_holes(sampler, feet, plate)  # the reference
         assert (got is None) == (want is None)
         if want is not None:
             np.testing.assert_array_equal(got, want)

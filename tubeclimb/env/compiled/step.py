@@ -1,10 +1,11 @@
 """The per-step numbers of the environment in two compiled calls: the move's geometry (reward
 inputs and metrics) and the observation vector.
 
-The definitions live in plain Python: :mod:`tubeclimb.env.reward` (progress ``d``, ``d_max``,
-centroid distances), :mod:`tubeclimb.env.metrics` (stride, deviation),
-:func:`tubeclimb.geometry.triangle_margin` (stability margin) and
-:func:`tubeclimb.env.observation.build_observation` (the layout). This module computes the same
+The definitions live in plain Python: :mod:`tubeclimb.env.reference` (progress ``d``,
+``d_max``, centroid distances, the observation vector; the meaning of each in
+:mod:`tubeclimb.env.reward` and :mod:`tubeclimb.env.observation`),
+:mod:`tubeclimb.env.metrics` (stride, deviation) and
+:func:`tubeclimb.geometry.triangle_margin` (stability margin). This module computes the same
 quantities with the same formulas; tests compare the two routes on many steps. Why compile
 them: on this class of machine one line of interpreted Python costs ~0.1-0.3 us, and a step
 needs ~150 such lines of small-vector arithmetic, which cost more than the whole landing mask
@@ -22,18 +23,18 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from tubeclimb.env.kernel import triangle_margin_of
+from tubeclimb.env.compiled.support import triangle_margin_nb
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
-#: Entries of :func:`step_geometry`'s ``out``.
+#: Entries of :func:`step_geometry_nb`'s ``out``.
 PROGRESS, D_MAX, MARGIN, L_CB, L_CL, DISTANCE, STRIDE = range(7)
 N_NUMBERS = 7
 
 
 @numba.njit(cache=True)
-def step_geometry(
+def step_geometry_nb(
     base: FloatArray, goal: FloatArray, fallback: FloatArray, start: FloatArray,
     feet_xy: FloatArray, swing: int, new_ij: IntArray, basis: FloatArray, target: FloatArray,
     leg_offsets: FloatArray, trajectory_step: float, out: FloatArray,
@@ -65,7 +66,7 @@ def step_geometry(
         ux, uy = dx / norm, dy / norm
     nx, ny = feet_new[swing, 0], feet_new[swing, 1]
     out[PROGRESS] = (nx - ox) * ux + (ny - oy) * uy
-    # max_progress_of: the largest displacement along u among the leg's offsets
+    # max_progress: the largest displacement along u among the leg's valid offsets
     best = -np.inf
     for r in range(leg_offsets.shape[0]):
         best = max(best, leg_offsets[r, 0] * ux + leg_offsets[r, 1] * uy)
@@ -84,7 +85,7 @@ def step_geometry(
             tri[v, 0], tri[v, 1] = feet_new[leg, 0], feet_new[leg, 1]
             v += 1
     tx, ty = target[0], target[1]
-    out[MARGIN] = triangle_margin_of(tx, ty, tri)
+    out[MARGIN] = triangle_margin_nb(tx, ty, tri)
     cx = ((tri[0, 0] + tri[1, 0]) + tri[2, 0]) / 3.0
     cy = ((tri[0, 1] + tri[1, 1]) + tri[2, 1]) / 3.0
     out[L_CB] = math.hypot(cx - tx, cy - ty)
@@ -117,17 +118,17 @@ def step_geometry(
 
 
 def split_trajectory(both: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """:func:`step_geometry`'s array as (trajectory (K + 1, 2), deviations (K,)) views."""
+    """:func:`step_geometry_nb`'s array as (trajectory (K + 1, 2), deviations (K,)) views."""
     n = both.shape[0] // 2
     return both[: n + 1], both[n + 1 :, 0]
 
 
 @numba.njit(cache=True)
-def observation_into(
+def build_observation_nb(
     obs: NDArray[np.float32], base: FloatArray, c: float, s: float, goal: FloatArray,
     feet_xy: FloatArray, swing: int, mask: NDArray[np.bool_], pitch: float, bound: float,
 ) -> None:
-    """:func:`tubeclimb.env.observation.build_observation` into ``obs`` (16 + N,), float32.
+    """:func:`tubeclimb.env.reference.build_observation` into ``obs`` (16 + N,), float32.
 
     ``c``, ``s``: cos and sin of the base yaw.
     """
