@@ -156,9 +156,15 @@ class EpisodeSampler:
         return np.array([rng.uniform(x0, x1), rng.uniform(y0, y1)])
 
     def sample(
-        self, rng: np.random.Generator, accept: Callable[[EpisodeSpec, Any], bool] | None = None
+        self,
+        rng: np.random.Generator,
+        accept: Callable[[EpisodeSpec, Any], bool] | None = None,
+        source: str | None = None,
     ) -> tuple[EpisodeSpec, Any]:
         """One episode and its plate; raise :class:`ConfigError` if the task cannot produce one.
+
+        ``source`` names the task in errors (default :attr:`source`): the sampler is shared by
+        every env of a task, so the file an env was built from is the env's to give.
 
         With random plugging, a plugging that leaves no start and goal in ``max_tries`` draws
         is redrawn (``plugging.max_redraws`` times at most): a heavily plugged plate sometimes
@@ -166,6 +172,7 @@ class EpisodeSampler:
         redraws come from ``rng`` too, so a reset stays a function of its seed; a plugging that
         does yield an episode consumes ``rng`` exactly as without redraws.
         """
+        source = self.source if source is None else source
         sg = self.task.start_goal
         plug = self.task.plugging
         pluggings = 1 if plug is None else 1 + plug.max_redraws
@@ -177,13 +184,13 @@ class EpisodeSampler:
                 return spec, plate
         if plug is not None:
             raise ConfigError(
-                f"{self.source}: plugging.fraction: {plug.fraction:g}: no valid start and goal "
+                f"{source}: plugging.fraction: {plug.fraction:g}: no valid start and goal "
                 f"on {pluggings} random pluggings of {sg.max_tries} draws each (allowed: a "
                 "fraction that leaves room to stand, or a larger start_goal.start_region, "
                 "max_tries or plugging.max_redraws)"
             )
         raise ConfigError(
-            f"{self.source}: start_goal: no valid start and goal in {sg.max_tries} draws "
+            f"{source}: start_goal: no valid start and goal in {sg.max_tries} draws "
             "(start_region, distance_mm or direction_rad do not fit the plate)"
         )
 
