@@ -149,10 +149,39 @@ def test_multiplicative_epsilon_decay_per_step_and_per_episode() -> None:
     assert per_episode.exploration_rate == pytest.approx(0.9**per_episode._episode_num)
 
 
-def test_variant_names_and_tensorboard_run_name(tmp_path: Path) -> None:
-    for name, flags in VARIANTS.items():
-        assert variant_name(**flags) == name
-        assert MD3QN("MlpPolicy", ToyMaskedEnv(), **flags).variant_name == name
+# The family as the literature names it (dueling, double, masks), written out by hand.
+PAPER_NAMES = {
+    (False, False, False): "dqn",
+    (False, True, False): "double_dqn",
+    (True, False, False): "dueling_dqn",
+    (True, True, False): "d3qn",
+    (True, True, True): "md3qn",
+    (False, False, True): "masked_dqn",
+    (True, False, True): "masked_dueling_dqn",
+}
+
+
+@pytest.mark.parametrize(("flags", "name"), PAPER_NAMES.items())
+def test_variant_names_match_the_literature(flags: tuple[bool, bool, bool], name: str) -> None:
+    dueling, double_q, use_masking = flags
+    assert variant_name(dueling, double_q, use_masking) == name
+    model = MD3QN(
+        "MlpPolicy", ToyMaskedEnv(), dueling=dueling, double_q=double_q, use_masking=use_masking
+    )
+    assert model.variant_name == name
+    # The name is backed by the behaviour: a dueling head has one output more (V beside the
+    # advantages), and only masked variants store next-state masks.
+    n = int(model.action_space.n)
+    last = [m for m in model.q_net.modules() if isinstance(m, th.nn.Linear)][-1]
+    assert last.out_features == n + int(dueling)
+    assert hasattr(model.replay_buffer, "next_action_masks") == use_masking
+    if name in VARIANTS:
+        assert dict(VARIANTS[name]) == {
+            "dueling": dueling, "double_q": double_q, "use_masking": use_masking
+        }
+
+
+def test_tensorboard_run_name(tmp_path: Path) -> None:
     model = MD3QN("MlpPolicy", ToyMaskedEnv(), tensorboard_log=str(tmp_path), **SMALL)
     model.learn(50)
     assert (tmp_path / "md3qn_1").is_dir()
