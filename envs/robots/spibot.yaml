@@ -42,6 +42,13 @@ toe:
   # How deep the tip goes into a hole when the foot holds (must be within the stroke).
   insertion_depth: 20.0
 
+# Actuator speeds, only for the duration estimate of a plan (tubeclimb.mission): not part of
+# the geometry, so they do not change the robot's cache hash. Defaults if omitted: 1.0 rad/s
+# per hip/knee joint (small geared servos at this size), 20 mm/s for the toe.
+speeds:
+  max_joint_speed_rad_s: 1.0
+  toe_speed_mm_s: 20.0
+
 # Per leg: hip position in the base frame, link lengths, joint limits [lo, hi] and the nominal
 # foot (base frame). The legs are mirror images of lf: mirroring in y negates both joint
 # angles; mirroring in x maps the hip angle q1 -> pi - q1 and negates the knee angle.

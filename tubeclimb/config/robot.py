@@ -86,6 +86,19 @@ class LegConfig(StrictModel):
         return self
 
 
+class SpeedsConfig(StrictModel):
+    """Actuator speed limits, used only to estimate how long a plan takes (not its geometry).
+
+    The defaults (1.0 rad/s per revolute joint, 20 mm/s for the toe) are conservative figures
+    for small geared servos of a climbing robot of this size; a robot description may omit the
+    block and get them.
+    """
+
+    max_joint_speed_rad_s: Positive = Field(
+        1.0, description="top speed of every hip and knee joint, rad/s")
+    toe_speed_mm_s: Positive = Field(20.0, description="top speed of the prismatic toe, mm/s")
+
+
 class LegsConfig(StrictModel):
     """The four legs, in the fixed order lf, rf, rb, lb."""
 
@@ -103,6 +116,11 @@ class RobotConfig(StrictModel):
     link_radius: Positive = Field(description="collision radius of every link capsule, mm")
     toe: ToeConfig
     legs: LegsConfig
+    # Excluded from model_dump: the speeds do not change any geometry, so they must not change
+    # Robot.config_hash and invalidate the workspace caches keyed by it.
+    speeds: SpeedsConfig = Field(
+        default_factory=SpeedsConfig, exclude=True,
+        description="actuator speeds for duration estimates (rad/s, mm/s)")
 
     @model_validator(mode="after")
     def _nominal_stance_reachable(self) -> RobotConfig:
