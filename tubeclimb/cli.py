@@ -3,6 +3,8 @@
 ``tubeclimb train --agent md3qn --env square_patch --seed 0 [--timesteps T] [--set k=v ...]``
 ``tubeclimb train --resume runs/md3qn/square_patch_0 [--timesteps T]``
 ``tubeclimb evaluate runs/md3qn/square_patch_0 [--episodes N] [--model best|final|last]``
+``tubeclimb validate PLAN.json [--png P] [--gif G] [--frames DIR]``: replay a plan in PyBullet
+(exit 0 clean, 1 at the first violation, 2 for a malformed plan or a plate/robot mismatch)
 
 A mistake in the input (unknown agent or key, bad value, missing run folder, a damaged model
 or checkpoint, an environment the agent cannot use) prints one line to stderr and exits with
@@ -57,6 +59,13 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--episodes", type=int, help="number of fixed cases (default: all)")
     evaluate.add_argument("--model", default="best", choices=["best", "final", "last"])
     evaluate.add_argument("--env", help="evaluate on another task (same action count)")
+
+    check = commands.add_parser("validate", help="replay a plan JSON in PyBullet and check it")
+    check.add_argument("plan", type=Path, metavar="PLAN.json")
+    check.add_argument("--png", type=Path, help="also draw the plan on the plate (PNG)")
+    check.add_argument("--gif", type=Path, help="also write an animated top view (GIF)")
+    check.add_argument("--frames", type=Path, metavar="DIR",
+                       help="also render the PyBullet replay to DIR/frame_NNNN.png")
     return parser
 
 
@@ -66,6 +75,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "train":
             return _train(args)
+        if args.command == "validate":
+            return _validate(args)
         return _evaluate(args)
     except ConfigError as exc:
         print(f"tubeclimb: error: {_one_line(str(exc))}", file=sys.stderr)
@@ -127,6 +138,12 @@ def _evaluate(args: argparse.Namespace) -> int:
     if result.saved_as is not None:
         print(f"saved {result.saved_as} and {result.saved_as.with_suffix('.csv').name}")
     return 0
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from tubeclimb.mission.cli import validate_command
+
+    return validate_command(args.plan, png=args.png, gif=args.gif, frames=args.frames)
 
 
 if __name__ == "__main__":

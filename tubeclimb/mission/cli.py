@@ -1,0 +1,47 @@
+"""What ``tubeclimb validate`` prints: the verdict in one line, then the summary.
+
+Kept out of :mod:`tubeclimb.cli` so that the command module stays a thin argument parser that
+other subcommands share.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from tubeclimb.mission.io import load_plan
+from tubeclimb.mission.schema import Summary
+from tubeclimb.mission.validate import validate_plan
+
+
+def format_summary(summary: Summary) -> str:
+    """The plan's totals as one line (mm, rad, s)."""
+    return (f"{summary.foot_moves} foot moves, base path {summary.distance_mm:.1f} mm, "
+            f"{summary.turns} turns ({summary.turned_rad:.3f} rad), estimated duration "
+            f"{summary.duration_s:.1f} s")
+
+
+def validate_command(path: Path, png: Path | None = None, gif: Path | None = None,
+                     frames: Path | None = None) -> int:
+    """Validate the plan file ``path``; 0 clean, 1 violation (ConfigError for bad input)."""
+    plan = load_plan(path)
+    result = validate_plan(plan, str(path))
+    if png is not None or gif is not None or frames is not None:
+        from tubeclimb.mission import draw
+
+        if png is not None:
+            print(f"saved {draw.save_plan_png(plan, png)}")
+        if gif is not None:
+            print(f"saved {draw.save_plan_gif(plan, gif)}")
+        if frames is not None:
+            print(f"saved {len(draw.save_pybullet_frames(plan, frames))} frames in {frames}")
+    timing = (f"{result.keyframes} keyframes and {result.stances} PyBullet stances in "
+              f"{result.seconds:.2f} s")
+    if result.violation is not None:
+        v = result.violation
+        print(f"{path}: event {v.event}: {v.reason}", file=sys.stderr)
+        print(f"invalid after {timing}")
+        return 1
+    print(f"{path}: valid plan, {len(plan.events)} events ({timing})")
+    print(format_summary(plan.summary))
+    return 0
