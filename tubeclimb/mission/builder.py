@@ -76,14 +76,24 @@ def stance_joints(robot: Robot, base: FloatArray, yaw: float, feet_xy: FloatArra
 class PlanBuilder:
     """Turns stances on one plate, for one robot, into a :class:`Plan`."""
 
-    def __init__(self, plate: TubePlate, plate_config: PlateConfig, plate_base_dir: str | Path,
-                 robot: Robot, robot_path: str | Path, settings: Settings) -> None:
+    def __init__(
+        self,
+        plate: TubePlate,
+        plate_config: PlateConfig,
+        plate_base_dir: str | Path,
+        robot: Robot,
+        robot_path: str | Path,
+        settings: Settings,
+    ) -> None:
         self.plate = plate
         self.robot = robot
         self.settings = settings
         self.plate_ref = PlateRef(
-            config=plate_config.model_dump(mode="json"), base_dir=str(plate_base_dir),
-            config_hash=plate_config_hash(plate_config), plugging_hash=plugging_hash(plate))
+            config=plate_config.model_dump(mode="json"),
+            base_dir=str(plate_base_dir),
+            config_hash=plate_config_hash(plate_config),
+            plugging_hash=plugging_hash(plate),
+        )
         self.robot_ref = RobotRef(path=str(robot_path), config_hash=robot_hash(robot))
 
     # ------------------------------------------------------------------ pieces
@@ -115,19 +125,35 @@ class PlanBuilder:
         keyframe = self.keyframe(b, cur.yaw, cur.feet_ij)
         if not math.isclose(prev.yaw, cur.yaw, abs_tol=1e-12):
             angle = float(cur.yaw - prev.yaw)
-            n = max(1, math.ceil(abs(angle) / self.settings.max_yaw_step_rad - 1e-9),
-                    math.ceil(float(np.hypot(*(b - a))) / self.settings.max_base_step_mm - 1e-9))
+            n = max(
+                1,
+                math.ceil(abs(angle) / self.settings.max_yaw_step_rad - 1e-9),
+                math.ceil(float(np.hypot(*(b - a))) / self.settings.max_base_step_mm - 1e-9),
+            )
             t = np.linspace(0.0, 1.0, n + 1)
-            poses = [Pose(x=float(a[0] + s * (b[0] - a[0])), y=float(a[1] + s * (b[1] - a[1])),
-                          yaw=float(prev.yaw + s * angle)) for s in t]
-            return BaseRotation(kind="base_rotation", angle=angle, start=start, end=end,
-                                poses=poses, keyframe=keyframe)
+            poses = [
+                Pose(
+                    x=float(a[0] + s * (b[0] - a[0])),
+                    y=float(a[1] + s * (b[1] - a[1])),
+                    yaw=float(prev.yaw + s * angle),
+                )
+                for s in t
+            ]
+            return BaseRotation(
+                kind="base_rotation",
+                angle=angle,
+                start=start,
+                end=end,
+                poses=poses,
+                keyframe=keyframe,
+            )
         if np.array_equal(a, b):
             return None
         pts = self._line(a, b) if cur.trajectory is None else _with_ends(cur.trajectory, a, b)
         samples = [Point(x=float(x), y=float(y)) for x, y in pts]
-        return BaseTranslation(kind="base_translation", start=start, end=end, samples=samples,
-                               keyframe=keyframe)
+        return BaseTranslation(
+            kind="base_translation", start=start, end=end, samples=samples, keyframe=keyframe
+        )
 
     # ------------------------------------------------------------------ the plan
     def events(self, stances: Sequence[Stance]) -> list[Event]:
@@ -138,9 +164,15 @@ class PlanBuilder:
             for k in np.flatnonzero(np.any(feet != cur.feet_ij, axis=1)):
                 from_ij = feet[k].copy()
                 feet[k] = cur.feet_ij[k]
-                events.append(FootSwing(
-                    kind="foot_swing", leg=LEGS[int(k)], from_hole=self.hole(from_ij),
-                    to_hole=self.hole(feet[k]), keyframe=self.keyframe(prev.base, prev.yaw, feet)))
+                events.append(
+                    FootSwing(
+                        kind="foot_swing",
+                        leg=LEGS[int(k)],
+                        from_hole=self.hole(from_ij),
+                        to_hole=self.hole(feet[k]),
+                        keyframe=self.keyframe(prev.base, prev.yaw, feet),
+                    )
+                )
             motion = self._base_motion(prev, cur)
             if motion is not None:
                 events.append(motion)
@@ -156,12 +188,13 @@ class PlanBuilder:
             else:
                 poses = (
                     [(p.x, p.y, event.start.yaw) for p in event.samples]
-                    if isinstance(event, BaseTranslation) else
-                    [(p.x, p.y, p.yaw) for p in event.poses]
+                    if isinstance(event, BaseTranslation)
+                    else [(p.x, p.y, p.yaw) for p in event.poses]
                 )
                 feet = self.plate.lattice.to_xy(keyframe_ij(self.plate, prev))
-                q = np.stack([stance_joints(self.robot, np.array(p[:2]), p[2], feet)
-                              for p in poses])
+                q = np.stack(
+                    [stance_joints(self.robot, np.array(p[:2]), p[2], feet) for p in poses]
+                )
                 duration += joint_path_time(self.robot, q)
                 xy = np.array([p[:2] for p in poses])
                 distance += float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
@@ -169,9 +202,12 @@ class PlanBuilder:
                     turned += abs(event.angle)
             prev = event.keyframe
         return Summary(
-            foot_moves=sum(isinstance(e, FootSwing) for e in events), distance_mm=distance,
-            turns=sum(isinstance(e, BaseRotation) for e in events), turned_rad=turned,
-            duration_s=duration)
+            foot_moves=sum(isinstance(e, FootSwing) for e in events),
+            distance_mm=distance,
+            turns=sum(isinstance(e, BaseRotation) for e in events),
+            turned_rad=turned,
+            duration_s=duration,
+        )
 
     def build(self, stances: Sequence[Stance]) -> Plan:
         """The plan of the motion through ``stances`` (at least one)."""
@@ -180,9 +216,15 @@ class PlanBuilder:
         first = stances[0]
         start = self.keyframe(np.asarray(first.base, float), first.yaw, first.feet_ij)
         events = self.events(stances)
-        return Plan(schema_version=SCHEMA_VERSION, plate=self.plate_ref, robot=self.robot_ref,
-                    settings=self.settings, start=start, events=events,
-                    summary=self.summary(start, events))
+        return Plan(
+            schema_version=SCHEMA_VERSION,
+            plate=self.plate_ref,
+            robot=self.robot_ref,
+            settings=self.settings,
+            start=start,
+            events=events,
+            summary=self.summary(start, events),
+        )
 
 
 def keyframe_joints(keyframe: Keyframe) -> FloatArray:

@@ -16,13 +16,16 @@ from tubeclimb.mission.validate import validate_plan
 
 def format_summary(summary: Summary) -> str:
     """The plan's totals as one line (mm, rad, s)."""
-    return (f"{summary.foot_moves} foot moves, base path {summary.distance_mm:.1f} mm, "
-            f"{summary.turns} turns ({summary.turned_rad:.3f} rad), estimated duration "
-            f"{summary.duration_s:.1f} s")
+    return (
+        f"{summary.foot_moves} foot moves, base path {summary.distance_mm:.1f} mm, "
+        f"{summary.turns} turns ({summary.turned_rad:.3f} rad), estimated duration "
+        f"{summary.duration_s:.1f} s"
+    )
 
 
-def validate_command(path: Path, png: Path | None = None, gif: Path | None = None,
-                     frames: Path | None = None) -> int:
+def validate_command(
+    path: Path, png: Path | None = None, gif: Path | None = None, frames: Path | None = None
+) -> int:
     """Validate the plan file ``path``; 0 clean, 1 violation (ConfigError for bad input)."""
     plan = load_plan(path)
     result = validate_plan(plan, str(path))
@@ -35,8 +38,10 @@ def validate_command(path: Path, png: Path | None = None, gif: Path | None = Non
             print(f"saved {draw.save_plan_gif(plan, gif)}")
         if frames is not None:
             print(f"saved {len(draw.save_pybullet_frames(plan, frames))} frames in {frames}")
-    timing = (f"{result.keyframes} keyframes and {result.stances} PyBullet stances in "
-              f"{result.seconds:.2f} s")
+    timing = (
+        f"{result.keyframes} keyframes and {result.stances} PyBullet stances in "
+        f"{result.seconds:.2f} s"
+    )
     if result.violation is not None:
         v = result.violation
         print(f"{path}: event {v.event}: {v.reason}", file=sys.stderr)

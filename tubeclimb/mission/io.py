@@ -22,20 +22,23 @@ def load_plan(path: str | Path) -> Plan:
     try:
         text = file.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{shown}: cannot read the plan as UTF-8 text ({exc.__class__.__name__})"
-                          ) from None
+        raise ConfigError(
+            f"{shown}: cannot read the plan as UTF-8 text ({exc.__class__.__name__})"
+        ) from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise ConfigError(f"{shown}: not valid JSON: {exc.msg} at line {exc.lineno} column "
-                          f"{exc.colno}") from None
+        raise ConfigError(
+            f"{shown}: not valid JSON: {exc.msg} at line {exc.lineno} column {exc.colno}"
+        ) from None
     if not isinstance(data, dict):
         raise ConfigError(f"{shown}: <top level>: a plan is a JSON object")
     version = data.get("schema_version")
     if version != SCHEMA_VERSION:
         got = "missing" if "schema_version" not in data else f"got {version!r}"
-        raise ConfigError(f"{shown}: schema_version: this tubeclimb reads plan version "
-                          f"{SCHEMA_VERSION} ({got})")
+        raise ConfigError(
+            f"{shown}: schema_version: this tubeclimb reads plan version {SCHEMA_VERSION} ({got})"
+        )
     return validate(Plan, data, shown)
 
 

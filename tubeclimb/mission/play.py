@@ -34,8 +34,9 @@ def greedy_policy(env: Any) -> int:
     return int(np.argmin(dist))
 
 
-def play_episode(env: Any, policy: Policy, options: dict[str, Any] | None = None,
-                 max_steps: int | None = None) -> tuple[list[Stance], str]:
+def play_episode(
+    env: Any, policy: Policy, options: dict[str, Any] | None = None, max_steps: int | None = None
+) -> tuple[list[Stance], str]:
     """Reset ``env`` with ``options``, step ``policy`` to the end; stances and the outcome."""
     env.reset(options=options)
     state = env.state
@@ -47,8 +48,14 @@ def play_episode(env: Any, policy: Policy, options: dict[str, Any] | None = None
         steps += 1
         state = env.state
         if info.get("invalid_reason") is None:
-            stances.append(Stance(state["base"], env.yaw, state["feet_ij"],
-                                  np.asarray(info["base_trajectory"], dtype=np.float64)))
+            stances.append(
+                Stance(
+                    state["base"],
+                    env.yaw,
+                    state["feet_ij"],
+                    np.asarray(info["base_trajectory"], dtype=np.float64),
+                )
+            )
         if terminated or truncated:
             reason = str(info.get("termination_reason", "max_steps"))
             break
@@ -58,9 +65,12 @@ def play_episode(env: Any, policy: Policy, options: dict[str, Any] | None = None
 def env_settings(env: Any) -> Settings:
     """The rules of the environment's task, as plan settings."""
     task = env.task
-    return Settings(stability_threshold_mm=float(task.stability_threshold_mm),
-                    max_base_step_mm=float(task.base_motion.trajectory_step_mm),
-                    max_yaw_step_rad=float(np.radians(5.0)), swing_samples=3)
+    return Settings(
+        stability_threshold_mm=float(task.stability_threshold_mm),
+        max_base_step_mm=float(task.base_motion.trajectory_step_mm),
+        max_yaw_step_rad=float(np.radians(5.0)),
+        swing_samples=3,
+    )
 
 
 def env_builder(env: Any, settings: Settings | None = None) -> PlanBuilder:
@@ -77,14 +87,23 @@ def env_builder(env: Any, settings: Settings | None = None) -> PlanBuilder:
         config, plate_dir = load_model(PlateConfig, file), file.parent
     plate = env.state["plate"]
     if plugging_hash(plate) != plugging_hash(build_plate(config, plate_dir)):
-        raise ValueError("the episode's plugged holes differ from the plate config's (drawn per "
-                         "episode): such a plate cannot be named in a plan")
-    return PlanBuilder(plate, config, plate_dir.resolve(), env.world.robot,
-                       robot_path(task, base_dir), settings or env_settings(env))
+        raise ValueError(
+            "the episode's plugged holes differ from the plate config's (drawn per "
+            "episode): such a plate cannot be named in a plan"
+        )
+    return PlanBuilder(
+        plate,
+        config,
+        plate_dir.resolve(),
+        env.world.robot,
+        robot_path(task, base_dir),
+        settings or env_settings(env),
+    )
 
 
-def plan_episode(env: Any, policy: Policy, options: dict[str, Any] | None = None
-                 ) -> tuple[Plan, str]:
+def plan_episode(
+    env: Any, policy: Policy, options: dict[str, Any] | None = None
+) -> tuple[Plan, str]:
     """Play one episode and build its plan; also the episode's termination reason."""
     stances, reason = play_episode(env, policy, options)
     return env_builder(env).build(stances), reason

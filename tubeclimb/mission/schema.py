@@ -61,7 +61,8 @@ class LegJoints(StrictModel):
     """The revolute joints of one leg at a keyframe (the toe is held: fully inserted)."""
 
     hip: float | None = Field(
-        description="hip yaw, rad, from base +x; null when the foot is out of the links' reach")
+        description="hip yaw, rad, from base +x; null when the foot is out of the links' reach"
+    )
     knee: float | None = Field(description="knee yaw relative to link 1, rad; null if unreachable")
 
 
@@ -100,7 +101,8 @@ class BaseTranslation(StrictModel):
     samples: list[Point] = Field(
         min_length=2,
         description="base centre along the trajectory, mm, from start to end inclusive; "
-        "consecutive samples at most settings.max_base_step_mm apart")
+        "consecutive samples at most settings.max_base_step_mm apart",
+    )
     keyframe: Keyframe = Field(description="the stance after the event")
 
 
@@ -114,7 +116,8 @@ class BaseRotation(StrictModel):
     poses: list[Pose] = Field(
         min_length=2,
         description="intermediate poses from start to end inclusive; consecutive yaws at most "
-        "settings.max_yaw_step_rad apart")
+        "settings.max_yaw_step_rad apart",
+    )
     keyframe: Keyframe = Field(description="the stance after the event")
 
 
@@ -136,21 +139,22 @@ class PlateRef(StrictModel):
 
     config: dict[str, Any] = Field(
         description="the validated plate config (tubeclimb.config.plate.PlateConfig) as a "
-        "mapping; lengths in mm")
+        "mapping; lengths in mm"
+    )
     base_dir: str = Field(
-        description="folder that relative paths in the config (a plugging-map CSV) resolve "
-        "against")
+        description="folder that relative paths in the config (a plugging-map CSV) resolve against"
+    )
     config_hash: str = Field(description="SHA-256 (16 hex) of the plate config, keys sorted")
     plugging_hash: str = Field(
         description="SHA-256 (16 hex) of the sorted (row, column) list of plugged holes of the "
-        "built plate (covers maps and random plugging alike)")
+        "built plate (covers maps and random plugging alike)"
+    )
 
 
 class RobotRef(StrictModel):
     """The robot the plan was made for."""
 
-    path: str = Field(description="robot description YAML, relative to the repository or "
-                      "absolute")
+    path: str = Field(description="robot description YAML, relative to the repository or absolute")
     config_hash: str = Field(description="SHA-256 (16 hex) of the description, speeds included")
 
 
@@ -158,14 +162,19 @@ class Settings(StrictModel):
     """The rules the plan was made under, and that validation applies."""
 
     stability_threshold_mm: float = Field(
-        ge=0, description="least distance of the base centre inside the support triangle "
-        "during every swing, mm")
+        ge=0,
+        description="least distance of the base centre inside the support triangle "
+        "during every swing, mm",
+    )
     max_base_step_mm: float = Field(
-        gt=0, description="largest distance between consecutive base samples, mm")
+        gt=0, description="largest distance between consecutive base samples, mm"
+    )
     max_yaw_step_rad: float = Field(
-        gt=0, description="largest yaw change between consecutive rotation poses, rad")
+        gt=0, description="largest yaw change between consecutive rotation poses, rad"
+    )
     swing_samples: int = Field(
-        ge=0, description="joint-space samples checked strictly between a swing's end stances")
+        ge=0, description="joint-space samples checked strictly between a swing's end stances"
+    )
 
 
 class Summary(StrictModel):
@@ -176,9 +185,11 @@ class Summary(StrictModel):
     turns: int = Field(ge=0, description="number of base rotations")
     turned_rad: float = Field(ge=0, description="total absolute base rotation, rad")
     duration_s: float = Field(
-        ge=0, description="estimated duration, s: each event takes as long as its slowest "
+        ge=0,
+        description="estimated duration, s: each event takes as long as its slowest "
         "joint at the robot's joint speed (rad/s), plus toe lift and insertion per swing at "
-        "the toe speed (mm/s)")
+        "the toe speed (mm/s)",
+    )
 
 
 class Plan(StrictModel):

@@ -83,8 +83,8 @@ class ValidationResult:
 
     violation: Violation | None
     summary: Summary
-    keyframes: int = 0           #: keyframes checked
-    stances: int = 0             #: PyBullet stance checks (keyframes and samples)
+    keyframes: int = 0  #: keyframes checked
+    stances: int = 0  #: PyBullet stance checks (keyframes and samples)
     seconds: float = 0.0
     events: int = 0
     notes: list[str] = field(default_factory=list)
@@ -98,16 +98,22 @@ def resolve_world(plan: Plan, source: str) -> tuple[TubePlate, Robot]:
     """The plate and robot a plan names; a hash mismatch raises a one-line ConfigError."""
     config = validate(PlateConfig, plan.plate.config, f"{source}: plate.config")
     if plate_config_hash(config) != plan.plate.config_hash:
-        raise ConfigError(f"{source}: plate.config_hash: does not match the plate config in the "
-                          "plan (edited after planning?)")
+        raise ConfigError(
+            f"{source}: plate.config_hash: does not match the plate config in the "
+            "plan (edited after planning?)"
+        )
     plate = build_plate(config, Path(plan.plate.base_dir), source=f"{source}: plate.config")
     if plugging_hash(plate) != plan.plate.plugging_hash:
-        raise ConfigError(f"{source}: plate.plugging_hash: the plugged holes of plate "
-                          f"{config.name!r} are not those the plan was made with")
+        raise ConfigError(
+            f"{source}: plate.plugging_hash: the plugged holes of plate "
+            f"{config.name!r} are not those the plan was made with"
+        )
     robot = load_robot(resolve_path(plan.robot.path, PROJECT_ROOT))
     if robot_hash(robot) != plan.robot.config_hash:
-        raise ConfigError(f"{source}: robot.config_hash: robot {plan.robot.path} is not the one "
-                          "the plan was made for")
+        raise ConfigError(
+            f"{source}: robot.config_hash: robot {plan.robot.path} is not the one "
+            "the plan was made for"
+        )
     return plate, robot
 
 
@@ -116,8 +122,7 @@ def _fmt_pose(p: Pose) -> str:
 
 
 def _same_pose(a: Pose, b: Pose) -> bool:
-    return (math.hypot(a.x - b.x, a.y - b.y) <= POS_TOL_MM
-            and abs(a.yaw - b.yaw) <= YAW_TOL_RAD)
+    return math.hypot(a.x - b.x, a.y - b.y) <= POS_TOL_MM and abs(a.yaw - b.yaw) <= YAW_TOL_RAD
 
 
 class PlanReplay:
@@ -151,15 +156,21 @@ class PlanReplay:
             if problem is not None:
                 raise Violation(event, f"foot {name}: {problem}")
             if math.hypot(hole.x - xy[k, 0], hole.y - xy[k, 1]) > HOLE_TOL_MM:
-                raise Violation(event, f"foot {name}: hole (row {hole.row}, column "
-                                f"{hole.column}) is at ({xy[k, 0]:.2f}, {xy[k, 1]:.2f}) mm, "
-                                f"not at the recorded ({hole.x:.2f}, {hole.y:.2f})")
+                raise Violation(
+                    event,
+                    f"foot {name}: hole (row {hole.row}, column "
+                    f"{hole.column}) is at ({xy[k, 0]:.2f}, {xy[k, 1]:.2f}) mm, "
+                    f"not at the recorded ({hole.x:.2f}, {hole.y:.2f})",
+                )
         for a in range(4):
             for b in range(a + 1, 4):
                 if np.array_equal(ij[a], ij[b]):
                     hole = getattr(kf.feet, LEGS[a])
-                    raise Violation(event, f"two feet in one hole: {LEGS[a]} and {LEGS[b]} both "
-                                    f"in (row {hole.row}, column {hole.column})")
+                    raise Violation(
+                        event,
+                        f"two feet in one hole: {LEGS[a]} and {LEGS[b]} both "
+                        f"in (row {hole.row}, column {hole.column})",
+                    )
         return ij
 
     def _joints(self, event: int, kf: Keyframe, feet_xy: FloatArray) -> None:
@@ -167,13 +178,18 @@ class PlanReplay:
         rb = self.robot
         for k, name in enumerate(LEGS):
             if np.isnan(q[k]).any():
-                raise Violation(event, f"joint limit: {name} has no joint angles (foot out of "
-                                "reach)")
-            for j, (joint, lim) in enumerate((("hip", rb.hip_limits[k]),
-                                              ("knee", rb.knee_limits[k]))):
+                raise Violation(
+                    event, f"joint limit: {name} has no joint angles (foot out of reach)"
+                )
+            for j, (joint, lim) in enumerate(
+                (("hip", rb.hip_limits[k]), ("knee", rb.knee_limits[k]))
+            ):
                 if not lim[0] - LIMIT_TOL_RAD <= q[k, j] <= lim[1] + LIMIT_TOL_RAD:
-                    raise Violation(event, f"joint limit: {name} {joint} {q[k, j]:.4f} rad "
-                                    f"outside [{lim[0]:.4f}, {lim[1]:.4f}]")
+                    raise Violation(
+                        event,
+                        f"joint limit: {name} {joint} {q[k, j]:.4f} rad "
+                        f"outside [{lim[0]:.4f}, {lim[1]:.4f}]",
+                    )
             _, foot_b = leg_fk(rb, k, q[k])
             foot = to_world(foot_b, (kf.pose.x, kf.pose.y), kf.pose.yaw)
             off = float(np.hypot(*(foot - feet_xy[k])))
@@ -193,33 +209,49 @@ class PlanReplay:
         for name in LEGS:
             a, b = getattr(prev.feet, name), getattr(kf.feet, name)
             if name != moving and (a.row, a.column) != (b.row, b.column):
-                raise Violation(event, f"foot {name} teleports from (row {a.row}, column "
-                                f"{a.column}) to (row {b.row}, column {b.column}) without a swing")
+                raise Violation(
+                    event,
+                    f"foot {name} teleports from (row {a.row}, column "
+                    f"{a.column}) to (row {b.row}, column {b.column}) without a swing",
+                )
 
     def _starts_at(self, event: int, start: Pose, prev: Keyframe) -> None:
         if not _same_pose(start, prev.pose):
-            raise Violation(event, f"base jump: the event starts at {_fmt_pose(start)} but the "
-                            f"previous one ended at {_fmt_pose(prev.pose)}")
+            raise Violation(
+                event,
+                f"base jump: the event starts at {_fmt_pose(start)} but the "
+                f"previous one ended at {_fmt_pose(prev.pose)}",
+            )
 
     def _path(self, event: int, poses: list[Pose], feet_xy: FloatArray, end: Pose) -> None:
         s = self.settings
         for i, (a, b) in enumerate(zip(poses[:-1], poses[1:], strict=True)):
             d = math.hypot(b.x - a.x, b.y - a.y)
             if d > s.max_base_step_mm + POS_TOL_MM:
-                raise Violation(event, f"base jump: samples {i} and {i + 1} are {d:.2f} mm apart "
-                                f"(at most {s.max_base_step_mm:g} mm)")
+                raise Violation(
+                    event,
+                    f"base jump: samples {i} and {i + 1} are {d:.2f} mm apart "
+                    f"(at most {s.max_base_step_mm:g} mm)",
+                )
             turn = abs(b.yaw - a.yaw)
             if turn > s.max_yaw_step_rad + YAW_TOL_RAD:
-                raise Violation(event, f"base jump: poses {i} and {i + 1} are {turn:.4f} rad "
-                                f"apart (at most {s.max_yaw_step_rad:g} rad)")
+                raise Violation(
+                    event,
+                    f"base jump: poses {i} and {i + 1} are {turn:.4f} rad "
+                    f"apart (at most {s.max_yaw_step_rad:g} rad)",
+                )
         if not _same_pose(poses[-1], end):
-            raise Violation(event, f"base jump: the last sample {_fmt_pose(poses[-1])} is not "
-                            f"the end pose {_fmt_pose(end)}")
+            raise Violation(
+                event,
+                f"base jump: the last sample {_fmt_pose(poses[-1])} is not "
+                f"the end pose {_fmt_pose(end)}",
+            )
         for i, pose in enumerate(poses[1:-1], start=1):
             self._pybullet(event, pose, feet_xy, f"at sample {i}: ")
 
-    def base_motion(self, event: int, ev: BaseTranslation | BaseRotation, prev: Keyframe,
-                    feet_xy: FloatArray) -> None:
+    def base_motion(
+        self, event: int, ev: BaseTranslation | BaseRotation, prev: Keyframe, feet_xy: FloatArray
+    ) -> None:
         self._starts_at(event, ev.start, prev)
         if isinstance(ev, BaseTranslation):
             if abs(ev.end.yaw - ev.start.yaw) > YAW_TOL_RAD:
@@ -227,12 +259,16 @@ class PlanReplay:
             poses = [Pose(x=p.x, y=p.y, yaw=ev.start.yaw) for p in ev.samples]
         else:
             if abs(ev.angle - (ev.end.yaw - ev.start.yaw)) > YAW_TOL_RAD:
-                raise Violation(event, f"rotation angle {ev.angle:.4f} rad is not end.yaw - "
-                                "start.yaw")
+                raise Violation(
+                    event, f"rotation angle {ev.angle:.4f} rad is not end.yaw - start.yaw"
+                )
             poses = list(ev.poses)
         if not _same_pose(poses[0], ev.start):
-            raise Violation(event, f"base jump: the first sample {_fmt_pose(poses[0])} is not "
-                            f"the start pose {_fmt_pose(ev.start)}")
+            raise Violation(
+                event,
+                f"base jump: the first sample {_fmt_pose(poses[0])} is not "
+                f"the start pose {_fmt_pose(ev.start)}",
+            )
         self._path(event, poses, feet_xy, ev.end)
         if not _same_pose(ev.keyframe.pose, ev.end):
             raise Violation(event, "the keyframe pose is not the end pose")
@@ -242,16 +278,25 @@ class PlanReplay:
         kf, name, k = ev.keyframe, ev.leg, LEG_INDEX[ev.leg]
         held = getattr(prev.feet, name)
         if (ev.from_hole.row, ev.from_hole.column) != (held.row, held.column):
-            raise Violation(event, f"foot {name} swings from (row {ev.from_hole.row}, column "
-                            f"{ev.from_hole.column}) but holds (row {held.row}, column "
-                            f"{held.column})")
+            raise Violation(
+                event,
+                f"foot {name} swings from (row {ev.from_hole.row}, column "
+                f"{ev.from_hole.column}) but holds (row {held.row}, column "
+                f"{held.column})",
+            )
         if not _same_pose(kf.pose, prev.pose):
-            raise Violation(event, f"base jump: the base moves during the swing of {name} (from "
-                            f"{_fmt_pose(prev.pose)} to {_fmt_pose(kf.pose)})")
+            raise Violation(
+                event,
+                f"base jump: the base moves during the swing of {name} (from "
+                f"{_fmt_pose(prev.pose)} to {_fmt_pose(kf.pose)})",
+            )
         landed = getattr(kf.feet, name)
         if (landed.row, landed.column) != (ev.to_hole.row, ev.to_hole.column):
-            raise Violation(event, f"foot {name} lands in (row {landed.row}, column "
-                            f"{landed.column}), not in its to_hole")
+            raise Violation(
+                event,
+                f"foot {name} lands in (row {landed.row}, column "
+                f"{landed.column}), not in its to_hole",
+            )
         self._feet_held(event, prev, kf, name)
         self._holes(event, kf)
         support = [i for i in range(4) if i != k]
@@ -260,9 +305,14 @@ class PlanReplay:
         if margin < threshold - MARGIN_TOL_MM:
             names = ", ".join(LEGS[i] for i in support)
             where = "inside" if margin >= 0 else "outside"
-            raise Violation(event, f"swing without support: the base centre is {abs(margin):.2f} "
-                            f"mm {where} the triangle of {names} (at least {threshold:g} mm "
-                            "inside required)")
+            raise Violation(
+                event,
+                f"swing without support: the base centre is {abs(margin):.2f} "
+                f"mm {where} the triangle of {names} (at least {threshold:g} mm "
+                "inside required)",
+            )
+        # The landing's recorded joints before the samples that interpolate towards them.
+        self._joints(event, kf, self.plate.lattice.to_xy(keyframe_ij(self.plate, kf)))
         q0, q1 = keyframe_joints(prev)[k], keyframe_joints(kf)[k]
         n = self.settings.swing_samples
         if not (np.isnan(q0).any() or np.isnan(q1).any()):
@@ -298,6 +348,11 @@ def validate_plan(plan: Plan, source: str = "<plan>") -> ValidationResult:
         violation = exc
     finally:
         replay.close()
-    return ValidationResult(violation, plan.summary, replay.keyframes, replay.stances,
-                            time.perf_counter() - t0, len(plan.events))
-
+    return ValidationResult(
+        violation,
+        plan.summary,
+        replay.keyframes,
+        replay.stances,
+        time.perf_counter() - t0,
+        len(plan.events),
+    )
