@@ -5,6 +5,9 @@
 ``tubeclimb evaluate runs/md3qn/square_patch_0 [--episodes N] [--model best|final|last]``
 ``tubeclimb validate PLAN.json [--png P] [--gif G] [--frames DIR]``: replay a plan in PyBullet
 (exit 0 clean, 1 at the first violation, 2 for a malformed plan or a plate/robot mismatch)
+``tubeclimb plan --plate PLATE.yaml [--plugging MAP.csv] --path PATH [--policy RUN_DIR|greedy]
+--out PLAN.json [--png P] [--gif G]``: a validated plan of a straight path (exit 1 with one line
+naming the leg when the path cannot be followed; nothing is written then)
 
 A mistake in the input (unknown agent or key, bad value, missing run folder, a damaged model
 or checkpoint, an environment the agent cannot use) prints one line to stderr and exits with
@@ -66,6 +69,16 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("--gif", type=Path, help="also write an animated top view (GIF)")
     check.add_argument("--frames", type=Path, metavar="DIR",
                        help="also render the PyBullet replay to DIR/frame_NNNN.png")
+
+    plan = commands.add_parser("plan", help="plan a straight inspection path; writes PLAN.json")
+    plan.add_argument("--plate", required=True, help="plate YAML or name (envs/plates/)")
+    plan.add_argument("--plugging", help="plugging map CSV (row,column), replaces the plate's")
+    plan.add_argument("--path", required=True,
+                      help='waypoints: "x,y;x,y" (mm), "rc:row,col;row,col", or a file')
+    plan.add_argument("--policy", help="trained run folder, or greedy (default: greedy)")
+    plan.add_argument("--out", required=True, type=Path, metavar="PLAN.json")
+    plan.add_argument("--png", type=Path, help="also draw the plan on the plate (PNG)")
+    plan.add_argument("--gif", type=Path, help="also write an animated top view (GIF)")
     return parser
 
 
@@ -77,6 +90,8 @@ def main(argv: list[str] | None = None) -> int:
             return _train(args)
         if args.command == "validate":
             return _validate(args)
+        if args.command == "plan":
+            return _plan(args)
         return _evaluate(args)
     except ConfigError as exc:
         print(f"tubeclimb: error: {_one_line(str(exc))}", file=sys.stderr)
@@ -144,6 +159,13 @@ def _validate(args: argparse.Namespace) -> int:
     from tubeclimb.mission.cli import validate_command
 
     return validate_command(args.plan, png=args.png, gif=args.gif, frames=args.frames)
+
+
+def _plan(args: argparse.Namespace) -> int:
+    from tubeclimb.mission.cli import plan_command
+
+    return plan_command(args.plate, args.path, args.out, plugging=args.plugging,
+                        policy=args.policy, png=args.png, gif=args.gif)
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""What ``tubeclimb validate`` prints: the verdict in one line, then the summary.
+"""What ``tubeclimb validate`` and ``tubeclimb plan`` print: a verdict line, then the summary.
 
 Kept out of :mod:`tubeclimb.cli` so that the command module stays a thin argument parser that
 other subcommands share.
@@ -49,4 +49,37 @@ def validate_command(
         return 1
     print(f"{path}: valid plan, {len(plan.events)} events ({timing})")
     print(format_summary(plan.summary))
+    return 0
+
+
+def plan_command(
+    plate: str,
+    path: str,
+    out: Path,
+    plugging: str | None = None,
+    policy: str | None = None,
+    png: Path | None = None,
+    gif: Path | None = None,
+) -> int:
+    """Plan a straight path and write it; 0 written, 1 the path cannot be followed."""
+    from tubeclimb.mission.io import save_plan
+    from tubeclimb.mission.policy import resolve_policy
+    from tubeclimb.mission.straight import PlanFailed, plan_straight
+
+    act, task = resolve_policy(policy)
+    try:
+        plan, legs = plan_straight(plate, path, act, task, plugging)
+    except PlanFailed as exc:
+        print(f"tubeclimb: error: {exc}", file=sys.stderr)
+        return 1
+    save_plan(plan, out)
+    print(f"wrote {out}: {legs} legs, {len(plan.events)} events, validated in PyBullet")
+    print(format_summary(plan.summary))
+    if png is not None or gif is not None:
+        from tubeclimb.mission import draw
+
+        if png is not None:
+            print(f"saved {draw.save_plan_png(plan, png)}")
+        if gif is not None:
+            print(f"saved {draw.save_plan_gif(plan, gif)}")
     return 0

@@ -22,10 +22,11 @@ from tubeclimb.mission.hashes import plugging_hash
 from tubeclimb.mission.schema import Plan, Settings
 from tubeclimb.plate.build import build_plate
 
-Policy = Callable[[Any], int]
+#: A policy: the environment and its current observation to an action index.
+Policy = Callable[[Any, Any], int]
 
 
-def greedy_policy(env: Any) -> int:
+def greedy_policy(env: Any, obs: Any = None) -> int:
     """The landable action whose planned base target is nearest the goal (ties: lowest index)."""
     table = env.landing_table
     mask = np.asarray(table.action_mask(), dtype=bool)
@@ -38,13 +39,16 @@ def play_episode(
     env: Any, policy: Policy, options: dict[str, Any] | None = None, max_steps: int | None = None
 ) -> tuple[list[Stance], str]:
     """Reset ``env`` with ``options``, step ``policy`` to the end; stances and the outcome."""
-    env.reset(options=options)
+    obs, _ = env.reset(options=options)
     state = env.state
     stances = [Stance(state["base"], env.yaw, state["feet_ij"])]
     reason = "max_steps"
     steps = 0
     while max_steps is None or steps < max_steps:
-        _, _, terminated, truncated, info = env.step(policy(env))
+        if env.landing_table.n_landable == 0:
+            reason = "stuck"
+            break
+        obs, _, terminated, truncated, info = env.step(policy(env, obs))
         steps += 1
         state = env.state
         if info.get("invalid_reason") is None:
