@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from tubeclimb.config.base import PROJECT_ROOT
 from tubeclimb.config.plate import PlateConfig
 from tubeclimb.geometry import to_base
 from tubeclimb.mission.hashes import plate_config_hash, plugging_hash, robot_hash
@@ -90,11 +91,11 @@ class PlanBuilder:
         self.settings = settings
         self.plate_ref = PlateRef(
             config=plate_config.model_dump(mode="json"),
-            base_dir=str(plate_base_dir),
+            base_dir=repo_relative(plate_base_dir),
             config_hash=plate_config_hash(plate_config),
             plugging_hash=plugging_hash(plate),
         )
-        self.robot_ref = RobotRef(path=str(robot_path), config_hash=robot_hash(robot))
+        self.robot_ref = RobotRef(path=repo_relative(robot_path), config_hash=robot_hash(robot))
 
     # ------------------------------------------------------------------ pieces
     def hole(self, ij: NDArray[np.int64]) -> Hole:
@@ -237,6 +238,21 @@ def keyframe_ij(plate: TubePlate, keyframe: Keyframe) -> NDArray[np.int64]:
     """(4, 2) lattice ij of the holes a keyframe holds."""
     rc = [(getattr(keyframe.feet, n).row, getattr(keyframe.feet, n).column) for n in LEGS]
     return plate.lattice.rowcol_to_ij(np.array(rc, dtype=np.int64))
+
+
+def repo_relative(path: str | Path) -> str:
+    """``path`` relative to the repository when inside it (plans then move with a checkout)."""
+    full = Path(path).resolve()
+    try:
+        return full.relative_to(PROJECT_ROOT.resolve()).as_posix()
+    except ValueError:
+        return str(full)
+
+
+def repo_path(text: str) -> Path:
+    """The inverse of :func:`repo_relative`: a relative path is under the repository."""
+    path = Path(text)
+    return path if path.is_absolute() else PROJECT_ROOT / path
 
 
 def _with_ends(trajectory: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:

@@ -142,7 +142,8 @@ class PlateRef(StrictModel):
         "mapping; lengths in mm"
     )
     base_dir: str = Field(
-        description="folder that relative paths in the config (a plugging-map CSV) resolve against"
+        description="folder that relative paths in the config (a plugging-map CSV) resolve "
+        "against; relative to the repository unless absolute"
     )
     config_hash: str = Field(description="SHA-256 (16 hex) of the plate config, keys sorted")
     plugging_hash: str = Field(

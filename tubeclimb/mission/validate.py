@@ -29,15 +29,14 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
-from tubeclimb.config.base import PROJECT_ROOT, ConfigError, resolve_path, validate
+from tubeclimb.config.base import ConfigError, validate
 from tubeclimb.config.plate import PlateConfig
 from tubeclimb.geometry import to_world, triangle_margin
-from tubeclimb.mission.builder import keyframe_ij, keyframe_joints
+from tubeclimb.mission.builder import keyframe_ij, keyframe_joints, repo_path
 from tubeclimb.mission.hashes import plate_config_hash, plugging_hash, robot_hash
 from tubeclimb.mission.schema import (
     BaseRotation,
@@ -102,13 +101,13 @@ def resolve_world(plan: Plan, source: str) -> tuple[TubePlate, Robot]:
             f"{source}: plate.config_hash: does not match the plate config in the "
             "plan (edited after planning?)"
         )
-    plate = build_plate(config, Path(plan.plate.base_dir), source=f"{source}: plate.config")
+    plate = build_plate(config, repo_path(plan.plate.base_dir), source=f"{source}: plate.config")
     if plugging_hash(plate) != plan.plate.plugging_hash:
         raise ConfigError(
             f"{source}: plate.plugging_hash: the plugged holes of plate "
             f"{config.name!r} are not those the plan was made with"
         )
-    robot = load_robot(resolve_path(plan.robot.path, PROJECT_ROOT))
+    robot = load_robot(repo_path(plan.robot.path))
     if robot_hash(robot) != plan.robot.config_hash:
         raise ConfigError(
             f"{source}: robot.config_hash: robot {plan.robot.path} is not the one "
