@@ -183,11 +183,16 @@ class PlanReplay:
             for j, (joint, lim) in enumerate(
                 (("hip", rb.hip_limits[k]), ("knee", rb.knee_limits[k]))
             ):
-                if not lim[0] - LIMIT_TOL_RAD <= q[k, j] <= lim[1] + LIMIT_TOL_RAD:
+                # Any representation of the angle counts: take the one at or above lo.
+                value = lim[0] + (q[k, j] - lim[0] + LIMIT_TOL_RAD) % (2 * math.pi) - LIMIT_TOL_RAD
+                if value > lim[1] + LIMIT_TOL_RAD:
+                    # Show the representation nearest the range, as a person would read it.
+                    mid = 0.5 * (lim[0] + lim[1])
+                    shown = mid + (q[k, j] - mid + math.pi) % (2 * math.pi) - math.pi
                     raise Violation(
                         event,
-                        f"joint limit: {name} {joint} {q[k, j]:.4f} rad "
-                        f"outside [{lim[0]:.4f}, {lim[1]:.4f}]",
+                        f"joint limit: {name} {joint} {shown:.4f} rad outside "
+                        f"[{lim[0]:.4f}, {lim[1]:.4f}]",
                     )
             _, foot_b = leg_fk(rb, k, q[k])
             foot = to_world(foot_b, (kf.pose.x, kf.pose.y), kf.pose.yaw)
