@@ -71,8 +71,13 @@ def test_summary(clean_plan: Plan, clean_stances: list[Stance]) -> None:
     assert s.duration_s > s.foot_moves * 2 * 30.0 / 20.0
 
 
-def test_foot_on_plugged_hole(
-    clean_plan: Plan, clean_stances: list[Stance], builder: PlanBuilder, tmp_path: Path
+@pytest.mark.parametrize("blocker", ["plugged", "keep-out"])
+def test_foot_on_a_blocked_hole(
+    clean_plan: Plan,
+    clean_stances: list[Stance],
+    builder: PlanBuilder,
+    tmp_path: Path,
+    blocker: str,
 ) -> None:
     n = 3
     event = swings(clean_plan)[n]
@@ -84,16 +89,21 @@ def test_foot_on_plugged_hole(
         for h in (kf.feet.lf, kf.feet.rf, kf.feet.rb, kf.feet.lb)
     }
     assert (hole.row, hole.column) not in held  # so this swing is the first use of the hole
-    (tmp_path / "map.csv").write_text(f"row,column\n{hole.row},{hole.column}\n")
-    config = dict(clean_plan.plate.config, plugging={"kind": "map", "csv": "map.csv"})
-    cfg = PlateConfig.model_validate(config)
+    if blocker == "plugged":
+        (tmp_path / "map.csv").write_text(f"row,column\n{hole.row},{hole.column}\n")
+        change = {"plugging": {"kind": "map", "csv": "map.csv"}}
+        expected = "is plugged"
+    else:  # a 5 mm zone on the hole centre: no neighbour and no link of the motion is near
+        change = {"keepouts": [{"kind": "circle", "center": [hole.x, hole.y], "radius": 5.0}]}
+        expected = "lies in a keep-out zone"
+    cfg = PlateConfig.model_validate(dict(clean_plan.plate.config, **change))
     plate = build_plate(cfg, tmp_path)
-    plugged = PlanBuilder(
+    blocked = PlanBuilder(
         plate, cfg, tmp_path, builder.robot, builder.robot_ref.path, builder.settings
     ).build(clean_stances)
-    index, reason = verdict(plugged)
+    index, reason = verdict(blocked)
     assert index == event
-    assert "plugged" in reason and f"(row {hole.row}, column {hole.column})" in reason
+    assert expected in reason and f"(row {hole.row}, column {hole.column})" in reason
 
 
 def test_joint_past_its_limit(
