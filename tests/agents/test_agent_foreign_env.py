@@ -4,10 +4,14 @@ evaluation tools on a TubeClimb MD3QN."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import pytest
 from grid_env import CountInvalid, MaskedGridEnv, grid_masks
+from gymnasium import spaces
+from numpy.typing import NDArray
 from sb3_contrib.common.maskable.evaluation import evaluate_policy as masked_evaluate_policy
 from stable_baselines3.common.callbacks import EvalCallback
 from stable_baselines3.common.evaluation import evaluate_policy
@@ -134,3 +138,54 @@ def test_sb3_eval_callback_scores_the_masked_agent_as_it_acts(tmp_path: Path) ->
     assert callback.evaluations_results[0] == list(rewards)
     assert callback.evaluations_length[0] == list(lengths)
     assert sb3_env.invalid_actions_taken == 0
+
+
+class FlatUnitBoxEnv(gym.Env[NDArray[np.float32], np.int64]):
+    """A foreign env whose flat observation has 20 entries, all bounded to [0, 1]: entries
+    12:16 could hold a one-hot by their bounds, but the env declares none."""
+
+    def __init__(self) -> None:
+        self.observation_space = spaces.Box(0.0, 1.0, shape=(20,), dtype=np.float32)
+        self.action_space = spaces.Discrete(3)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        super().reset(seed=seed)
+        return np.zeros(20, dtype=np.float32), {}
+
+    def step(
+        self, action: np.int64
+    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        return np.zeros(20, dtype=np.float32), 0.0, True, False, {}
+
+    def action_masks(self) -> NDArray[np.bool_]:
+        return np.ones(3, dtype=bool)
+
+
+def test_per_leg_default_is_off_on_a_flat_unit_box_that_declares_no_one_hot() -> None:
+    model = MD3QN("MlpPolicy", DummyVecEnv([lambda: Monitor(FlatUnitBoxEnv())]))
+    assert model.per_leg is False and model.leg_batches is False
+    assert model.q_net.per_leg is False
+
+
+def test_per_leg_default_is_on_where_the_env_declares_its_one_hot() -> None:
+    """TubeClimb's env declares 12:16, read through the VecEnv behind the Monitor wrapper."""
+    from tubeclimb.env import SWING_ONEHOT, TubeClimbEnv
+
+    model = MD3QN("MlpPolicy", DummyVecEnv([lambda: Monitor(TubeClimbEnv("tiny"))]))
+    assert model.per_leg is True and model.trains_per_leg
+    assert model.swing_slice == (SWING_ONEHOT.start, SWING_ONEHOT.stop) == (12, 16)
+    assert model.q_net.per_leg is True
+
+
+def test_a_declared_swing_slice_is_the_one_routed_on() -> None:
+    """A declaration elsewhere than the default 12:16 is what the networks and buffer use."""
+
+    class Declared(FlatUnitBoxEnv):
+        swing_onehot_slice = (2, 6)
+
+    model = MD3QN("MlpPolicy", Declared())
+    assert model.per_leg is True and model.swing_slice == (2, 6)
+    assert model.q_net.swing_slice == (2, 6)
+    assert model.replay_buffer.swing_slice == (2, 6)  # type: ignore[union-attr]

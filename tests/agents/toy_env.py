@@ -31,6 +31,8 @@ class ToyMaskedEnv(gym.Env[NDArray[np.float32], np.int64]):
     """Walk from a random start to a random goal on a ``size`` x ``size`` board with blocks."""
 
     metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012
+    #: Declared as TubeClimb's envs do: MD3QN's ``per_leg=None`` turns per-leg networks on.
+    swing_onehot_slice = (SWING_ONEHOT.start, SWING_ONEHOT.stop)
 
     def __init__(
         self,
@@ -45,8 +47,7 @@ class ToyMaskedEnv(gym.Env[NDArray[np.float32], np.int64]):
         self.invalid_penalty = invalid_penalty
         self.n_actions = len(OFFSETS)
         dim = MASK_START + self.n_actions
-        # The real env's bounds: the one-hot and the flags in [0, 1] (where MD3QN's per_leg
-        # default looks for a swing one-hot), the rest in [-2, 2].
+        # The real env's bounds: the one-hot and the flags in [0, 1], the rest in [-2, 2].
         low = np.full(dim, -2.0, dtype=np.float32)
         high = np.full(dim, 2.0, dtype=np.float32)
         low[SWING_ONEHOT.start :], high[SWING_ONEHOT.start :] = 0.0, 1.0

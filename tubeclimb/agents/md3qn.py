@@ -65,14 +65,18 @@ from tubeclimb.agents.buffers import (
 )
 from tubeclimb.agents.masking import bootstrap_values, sample_valid_action
 from tubeclimb.agents.next_masks import infos_with_next_masks
-from tubeclimb.agents.options import HEAD_FLAGS, check_leg_options, checked_mask_slice
+from tubeclimb.agents.options import (
+    HEAD_FLAGS,
+    check_leg_options,
+    checked_mask_slice,
+    declared_swing_slice,
+)
 from tubeclimb.agents.policies import (
     DEFAULT_SWING_SLICE,
     MaskedQNetwork,
     MD3QNCnnPolicy,
     MD3QNMultiInputPolicy,
     MD3QNPolicy,
-    carries_swing_onehot,
     check_swing_slice,
 )
 from tubeclimb.agents.targets import LazyLegTargets
@@ -98,9 +102,10 @@ class MD3QN(DQN):
         targets: ``info["action_mask"]`` where the env reports it, else ``action_masks()``
         after the step (see :meth:`_store_transition`).
     :param per_leg: one network per leg, routed by the swing-leg one-hot (the paper's four).
-        None (default): on where the observation can hold the one-hot at ``swing_slice`` (a
-        flat Box bounded to [0, 1] there, :func:`~tubeclimb.agents.policies.carries_swing_onehot`),
-        off elsewhere; True on any other observation is a ``ValueError``.
+        None (default): on where the env declares its one-hot (attribute
+        ``swing_onehot_slice``, as TubeClimb's envs do), off elsewhere: an observation's
+        bounds cannot tell a one-hot from other [0, 1] entries. True on an observation that
+        cannot hold the one-hot at ``swing_slice`` is a ``ValueError``.
     :param share_trunk: with ``per_leg``, shared hidden layers and per-leg output layers
         (True without per-leg networks is a ``ValueError``).
     :param leg_batches: with ``per_leg``, each gradient step trains the network of the leg that
@@ -109,7 +114,8 @@ class MD3QN(DQN):
         with ``share_trunk``). False: mixed batches, every row through its own leg's network.
         None (default): True with per-leg networks, False without; True without them is a
         ``ValueError``.
-    :param swing_slice: ``(start, stop)`` of the swing-leg one-hot in the observation.
+    :param swing_slice: ``(start, stop)`` of the swing-leg one-hot in the observation; None
+        (default): the env's declared slice, else ``(12, 16)`` (TubeClimb's layout).
     :param mask_slice: ``(start, stop)`` of the N landability flags in a flat observation
         (TubeClimb's ``MASK_SLICE``), or None. With it, :meth:`predict` without
         ``action_masks`` masks with these flags, so SB3's ``evaluate_policy`` and
@@ -167,7 +173,7 @@ class MD3QN(DQN):
         per_leg: bool | None = None,
         share_trunk: bool = False,
         leg_batches: bool | None = None,
-        swing_slice: tuple[int, int] = DEFAULT_SWING_SLICE,
+        swing_slice: tuple[int, int] | None = None,
         mask_slice: tuple[int, int] | None = None,
         exploration_per_env: bool = True,
         exploration_decay: float | None = None,
@@ -222,7 +228,7 @@ class MD3QN(DQN):
         self.per_leg = per_leg
         self.share_trunk = share_trunk
         self.leg_batches = leg_batches
-        self.swing_slice = (int(swing_slice[0]), int(swing_slice[1]))
+        self.swing_slice = swing_slice
         self.mask_slice = mask_slice
         self.exploration_per_env = exploration_per_env
         self.exploration_decay = exploration_decay
@@ -242,12 +248,18 @@ class MD3QN(DQN):
 
     # ------------------------------------------------------------------ setup
     def _setup_model(self) -> None:
+        # A loaded model has both resolved already; a new one asks its env only if needed.
+        declared = None
+        if self.per_leg is None or self.swing_slice is None:
+            declared = declared_swing_slice(self.env)
+        if self.swing_slice is None:
+            self.swing_slice = DEFAULT_SWING_SLICE if declared is None else declared
         # save() stores tuples as lists; keep the slice a tuple so flags compare equal after load.
         self.swing_slice = (int(self.swing_slice[0]), int(self.swing_slice[1]))
         if self.per_leg is None:
-            self.per_leg = carries_swing_onehot(self.observation_space, self.swing_slice)
+            self.per_leg = declared is not None
             check_leg_options(self.per_leg, self.share_trunk, self.leg_batches)
-        elif self.per_leg and self.observation_space is not None:
+        if self.per_leg and self.observation_space is not None:
             check_swing_slice(self.swing_slice, self.observation_space)  # before the buffers
         if self.leg_batches is None:
             self.leg_batches = self.per_leg

@@ -8,9 +8,32 @@ what it changes against ``DQN``.
 from __future__ import annotations
 
 from gymnasium import spaces
+from stable_baselines3.common.vec_env import VecEnv
 
 #: MD3QN flags that are also the policy's (network) options.
 HEAD_FLAGS = ("dueling", "per_leg", "share_trunk", "swing_slice")
+#: The env attribute that declares where the observation holds the swing-leg one-hot,
+#: ``(start, stop)`` (TubeClimb's envs set it). Read through ``VecEnv.get_attr``, so it reaches
+#: the unwrapped env behind Monitor and other wrappers, in subprocesses too.
+SWING_SLICE_ATTR = "swing_onehot_slice"
+
+
+def declared_swing_slice(env: VecEnv | None) -> tuple[int, int] | None:
+    """The swing one-hot slice every env of ``env`` declares, or None when one declares none.
+
+    What ``per_leg=None`` turns on: a declaration, never a guess from the observation bounds
+    (a foreign flat Box bounded to [0, 1] would pass any such guess). Envs that declare
+    different slices cannot share one set of networks: a ``ValueError``.
+    """
+    if env is None or not env.has_attr(SWING_SLICE_ATTR):
+        return None
+    declared = env.get_attr(SWING_SLICE_ATTR)
+    if any(value is None for value in declared):
+        return None
+    slices = {(int(value[0]), int(value[1])) for value in declared}
+    if len(slices) != 1:
+        raise ValueError(f"the envs declare different {SWING_SLICE_ATTR}: {sorted(slices)}")
+    return slices.pop()
 
 
 def check_leg_options(per_leg: bool, share_trunk: bool, leg_batches: bool | None) -> None:

@@ -266,19 +266,6 @@ class MD3QNMultiInputPolicy(MD3QNPolicy, MultiInputPolicy):
     MD3QN's networks (no per-leg networks: they need a flat observation)."""
 
 
-def carries_swing_onehot(observation_space: spaces.Space, swing_slice: tuple[int, int]) -> bool:
-    """Whether the observation can hold the swing one-hot at ``swing_slice``: a flat ``Box``
-    with 4 entries there, each bounded to [0, 1] (TubeClimb's layout). What ``per_leg=None``
-    resolves to; an env whose [0, 1] entries there are something else needs ``per_leg=False``."""
-    start, stop = swing_slice
-    if not isinstance(observation_space, spaces.Box) or len(observation_space.shape) != 1:
-        return False
-    if stop - start != N_LEGS or start < 0 or stop > observation_space.shape[0]:
-        return False
-    low, high = observation_space.low[start:stop], observation_space.high[start:stop]
-    return bool(np.all(low >= 0.0) and np.all(high <= 1.0))
-
-
 def check_swing_slice(swing_slice: tuple[int, int], observation_space: spaces.Space) -> None:
     """Per-leg routing needs a 4-wide slice inside a flat observation."""
     start, stop = swing_slice

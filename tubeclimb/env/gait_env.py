@@ -41,7 +41,7 @@ from tubeclimb.env.compiled.step import (
 from tubeclimb.env.episodes import EpisodeSpec
 from tubeclimb.env.masks import LandingTable
 from tubeclimb.env.metrics import EpisodeMetrics
-from tubeclimb.env.observation import observation_space
+from tubeclimb.env.observation import SWING_ONEHOT, observation_space
 from tubeclimb.env.reasons import Reason
 from tubeclimb.env.reward import RewardTerms, step_reward
 from tubeclimb.env.termination import OscillationMonitor
@@ -79,6 +79,10 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
     """
 
     metadata = {"render_modes": ["rgb_array", "pybullet"], "render_fps": 4}
+    #: ``(start, stop)`` of the swing-leg one-hot in the observation. Declared so that agents
+    #: (MD3QN's ``per_leg=None``) turn per-leg networks on only for envs that say they carry
+    #: one, never on the guess that some [0, 1]-bounded entries are a one-hot.
+    swing_onehot_slice: tuple[int, int] = (SWING_ONEHOT.start, SWING_ONEHOT.stop)
 
     def __init__(
         self,
