@@ -57,27 +57,31 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import polyak_update
 from torch.nn import functional as F
 
+from tubeclimb.agents.acting import (
+    acting_masks,
+    decayed_exploration_rate,
+    epsilon_greedy,
+    warmup_actions,
+)
 from tubeclimb.agents.buffers import (
     MASK_INFO_KEY,
     LegReplayBuffer,
     MaskableDictReplayBuffer,
     MaskableReplayBuffer,
 )
-from tubeclimb.agents.masking import bootstrap_values, sample_valid_action
+from tubeclimb.agents.masking import bootstrap_values
 from tubeclimb.agents.next_masks import infos_with_next_masks
 from tubeclimb.agents.options import (
     HEAD_FLAGS,
     check_leg_options,
     checked_mask_slice,
-    declared_swing_slice,
+    resolved_leg_options,
 )
 from tubeclimb.agents.policies import (
-    DEFAULT_SWING_SLICE,
     MaskedQNetwork,
     MD3QNCnnPolicy,
     MD3QNMultiInputPolicy,
     MD3QNPolicy,
-    check_swing_slice,
 )
 from tubeclimb.agents.targets import LazyLegTargets
 from tubeclimb.agents.torch_speed import clip_grad_norm_, soft_update
@@ -248,31 +252,15 @@ class MD3QN(DQN):
 
     # ------------------------------------------------------------------ setup
     def _setup_model(self) -> None:
-        # A loaded model has both resolved already; a new one asks its env only if needed.
-        declared = None
-        if self.per_leg is None or self.swing_slice is None:
-            declared = declared_swing_slice(self.env)
-        if self.swing_slice is None:
-            self.swing_slice = DEFAULT_SWING_SLICE if declared is None else declared
-        # save() stores tuples as lists; keep the slice a tuple so flags compare equal after load.
-        self.swing_slice = (int(self.swing_slice[0]), int(self.swing_slice[1]))
-        if self.per_leg is None:
-            self.per_leg = declared is not None
-            check_leg_options(self.per_leg, self.share_trunk, self.leg_batches)
-        if self.per_leg and self.observation_space is not None:
-            check_swing_slice(self.swing_slice, self.observation_space)  # before the buffers
-        if self.leg_batches is None:
-            self.leg_batches = self.per_leg
+        self.per_leg, self.swing_slice, self.leg_batches = resolved_leg_options(
+            self.per_leg, self.swing_slice, self.share_trunk, self.leg_batches, self.env,
+            self.observation_space,
+        )  # before the buffers, which read them
         self.mask_slice = checked_mask_slice(
             self.mask_slice, self.observation_space, self.action_space
         )
         # The policy's copy of the head flags (saved with it, so a policy loads alone too).
-        self.policy_kwargs.update(
-            dueling=self.dueling,
-            per_leg=self.per_leg,
-            share_trunk=self.share_trunk,
-            swing_slice=self.swing_slice,
-        )
+        self.policy_kwargs.update({key: getattr(self, key) for key in HEAD_FLAGS})
         if self.use_masking:
             masked_buffer = (
                 MaskableDictReplayBuffer
@@ -332,45 +320,13 @@ class MD3QN(DQN):
         action_masks: np.ndarray | None = None,
     ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
         """``DQN.predict`` (epsilon-greedy, greedy with ``deterministic``) with MaskablePPO's
-        signature: an array of the action space's shape for one observation, (n,) for n.
-
-        With ``use_masking``, ``action_masks`` (N,) or (n, N) restricts both the greedy and
-        the random choice; without them, the observation's flags at ``mask_slice`` (when set).
-        An unmasked variant ignores masks (it acts as trained). The epsilon coin: one per
-        observation (``exploration_per_env``), or one for the batch as in ``DQN``.
-        """
-        masks = self._acting_masks(observation, action_masks)
+        signature. With ``use_masking``, ``action_masks`` (N,) or (n, N), else the flags at
+        ``mask_slice``, restrict the greedy and the random choice (:mod:`~.acting`)."""
+        masks = acting_masks(observation, action_masks, self.use_masking, self.mask_slice)
         if deterministic:
             return self.policy.predict(observation, state, episode_start, True, action_masks=masks)
-        vectorized = self.policy.is_vectorized_observation(observation)
-        n_batch = _batch_size(observation) if vectorized else 1
-        coins = np.random.rand(n_batch if self.exploration_per_env else 1)
-        explore = np.broadcast_to(coins < self.exploration_rate, (n_batch,))
-        if explore.all():
-            actions = np.zeros(n_batch, dtype=np.int64)
-        else:
-            greedy, state = self.policy.predict(
-                observation, state, episode_start, False, action_masks=masks
-            )
-            actions = np.asarray(greedy).reshape(n_batch)
-        mask_rows = None if masks is None else np.asarray(masks, dtype=bool).reshape(n_batch, -1)
-        for i in np.flatnonzero(explore):
-            actions[i] = sample_valid_action(
-                self.action_space, None if mask_rows is None else mask_rows[i]
-            )
-        return (actions if vectorized else np.asarray(actions[0])), state
-
-    def _acting_masks(
-        self, observation: np.ndarray | dict[str, np.ndarray], action_masks: np.ndarray | None
-    ) -> np.ndarray | None:
-        """The masks :meth:`predict` acts on: None unless ``use_masking``; the given ones, or
-        the observation's flags at ``mask_slice``."""
-        if not self.use_masking:
-            return None
-        if action_masks is not None or self.mask_slice is None:
-            return action_masks
-        start, stop = self.mask_slice
-        return np.asarray(observation)[..., start:stop] > 0.5
+        return epsilon_greedy(self.policy, self.action_space, observation, state, episode_start,
+                              masks, self.exploration_rate, self.exploration_per_env)
 
     def _store_transition(
         self,
@@ -404,8 +360,7 @@ class MD3QN(DQN):
         masks = get_action_masks(self.env) if self.use_masking else None
         self._update_exploration_rate(before_acting=True)
         if self.num_timesteps < learning_starts:
-            rows = [None if masks is None else masks[i] for i in range(n_envs)]
-            action = np.array([sample_valid_action(self.action_space, row) for row in rows])
+            action = warmup_actions(self.action_space, masks, n_envs)
         else:
             assert self._last_obs is not None, "self._last_obs was not set"
             action, _ = self.predict(self._last_obs, deterministic=False, action_masks=masks)
@@ -426,8 +381,8 @@ class MD3QN(DQN):
         self.logger.record("rollout/exploration_rate", self.exploration_rate)
 
     def _update_exploration_rate(self, before_acting: bool = False) -> None:
-        """Epsilon's one rule: SB3's linear schedule, or ``max(eps_min, eps_start * rate **
-        count)`` with ``exploration_decay``.
+        """Epsilon's one rule: SB3's linear schedule, or with ``exploration_decay`` the
+        multiplicative decay (:func:`~tubeclimb.agents.acting.decayed_exploration_rate`).
 
         Applied after every env step (``_on_step``, as in SB3) and, ``before_acting``, for the
         decay only: SB3 counts an episode that ends only after ``_on_step``, and a ``learn``
@@ -439,8 +394,9 @@ class MD3QN(DQN):
                 self.exploration_rate = self.exploration_schedule(self._current_progress_remaining)
             return
         count = self.num_timesteps if self.exploration_decay_unit == "step" else self._episode_num
-        decayed = self.exploration_initial_eps * self.exploration_decay**count
-        self.exploration_rate = float(max(self.exploration_final_eps, decayed))
+        self.exploration_rate = decayed_exploration_rate(
+            self.exploration_initial_eps, self.exploration_final_eps, self.exploration_decay, count
+        )
 
     # --------------------------------------------------------------- training
     def next_state_values(
@@ -538,8 +494,3 @@ class MD3QN(DQN):
             progress_bar=progress_bar,
         )
 
-
-def _batch_size(observation: np.ndarray | dict[str, np.ndarray]) -> int:
-    if isinstance(observation, dict):
-        return int(next(iter(observation.values())).shape[0])
-    return int(observation.shape[0])

@@ -10,6 +10,8 @@ from __future__ import annotations
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv
 
+from tubeclimb.agents.policies import DEFAULT_SWING_SLICE, check_swing_slice
+
 #: MD3QN flags that are also the policy's (network) options.
 HEAD_FLAGS = ("dueling", "per_leg", "share_trunk", "swing_slice")
 #: The env attribute that declares where the observation holds the swing-leg one-hot,
@@ -42,6 +44,36 @@ def check_leg_options(per_leg: bool, share_trunk: bool, leg_batches: bool | None
         for name, value in (("share_trunk", share_trunk), ("leg_batches", leg_batches)):
             if value:
                 raise ValueError(f"{name}=True needs per_leg networks (per_leg is False here)")
+
+
+def resolved_leg_options(
+    per_leg: bool | None,
+    swing_slice: tuple[int, int] | list[int] | None,
+    share_trunk: bool,
+    leg_batches: bool | None,
+    env: VecEnv | None,
+    observation_space: spaces.Space | None,
+) -> tuple[bool, tuple[int, int], bool]:
+    """``per_leg``, ``swing_slice`` and ``leg_batches`` with their defaults resolved, checked.
+
+    ``per_leg=None``: on exactly where the env declares its one-hot
+    (:func:`declared_swing_slice`); ``swing_slice=None``: the declared slice, else TubeClimb's
+    ``(12, 16)``; ``leg_batches=None``: follows ``per_leg``. A loaded model has them all set
+    already, so its env is not asked.
+    """
+    declared = None
+    if per_leg is None or swing_slice is None:
+        declared = declared_swing_slice(env)
+    if swing_slice is None:
+        swing_slice = DEFAULT_SWING_SLICE if declared is None else declared
+    # save() stores tuples as lists; keep the slice a tuple so flags compare equal after load.
+    resolved_slice = (int(swing_slice[0]), int(swing_slice[1]))
+    if per_leg is None:
+        per_leg = declared is not None
+        check_leg_options(per_leg, share_trunk, leg_batches)
+    if per_leg and observation_space is not None:
+        check_swing_slice(resolved_slice, observation_space)
+    return per_leg, resolved_slice, per_leg if leg_batches is None else leg_batches
 
 
 def checked_mask_slice(
