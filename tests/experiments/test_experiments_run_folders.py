@@ -96,6 +96,55 @@ def test_evaluate_and_resume_use_the_task_stored_in_the_run(
     assert max(monitor_lengths(run)[episodes_before:]) > 1
 
 
+def test_evaluate_and_resume_refuse_when_a_file_the_task_reads_changed(
+    root: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The stored task names its plate file by path: editing that file after training is a
+    one-line refusal (exit 2) naming it, at evaluate and at --resume; restored, both work."""
+    task = yaml.safe_load((Path(__file__).parents[2] / "envs" / "tasks" / "tiny.yaml").read_text())
+    plate_file = root / "plates" / "tiny_plate.yaml"
+    plate_file.parent.mkdir()
+    plate_text = yaml.safe_dump(task["plate"])
+    plate_file.write_text(plate_text)
+    task.update(name="filetask", plate="plates/tiny_plate.yaml")  # relative to the task file
+    task_file = root / "filetask.yaml"
+    task_file.write_text(yaml.safe_dump(task))
+    argv = tiny_argv(0, 200)
+    argv[argv.index("tiny")] = str(task_file)
+    assert main(argv) == 0
+    run = root / "md3qn" / "filetask_0"
+    inputs = yaml.safe_load((run / "inputs.yml").read_text())["sha256"]
+    assert str(plate_file.resolve()) in inputs
+    assert main(["evaluate", str(run), "--model", "final"]) == 0
+    plate_file.write_text(plate_text.replace("16.87", "16.5"))  # a smaller hole diameter
+    capsys.readouterr()
+    for command in (["evaluate", str(run), "--model", "final"],
+                    ["train", "--resume", str(run), "--timesteps", "300", "--no-progress"]):
+        status, err = run_cli(command, capsys)
+        assert status == 2 and one_line(err), err
+        assert f"{plate_file.resolve()}: changed since run" in err
+    plate_file.unlink()
+    status, err = run_cli(["evaluate", str(run), "--model", "final"], capsys)
+    assert status == 2 and one_line(err) and "now missing" in err
+    plate_file.write_text(plate_text)
+    assert main(["evaluate", str(run), "--model", "final"]) == 0
+
+
+def test_the_files_of_a_task_include_a_plate_s_plugging_map_relative_to_the_plate() -> None:
+    from tubeclimb.config.task import TaskConfig
+    from tubeclimb.experiments.run_dir import task_input_files
+
+    project = Path(__file__).parents[2]
+    task = yaml.safe_load((project / "envs" / "tasks" / "sg_half.yaml").read_text())
+    task["plate"] = "envs/plates/cpr1000_hot_mapped.yaml"
+    files = task_input_files(TaskConfig.model_validate(task), project / "envs" / "tasks")
+    assert files == [
+        (project / "envs" / "robots" / "spibot.yaml").resolve(),
+        (project / "envs" / "plates" / "cpr1000_hot_mapped.yaml").resolve(),
+        (project / "envs" / "plugging" / "cpr1000_hot_sample.csv").resolve(),
+    ]
+
+
 def _csv_steps(path: Path) -> list[int]:
     with path.open() as handle:
         return [int(row["steps"]) for row in csv.DictReader(handle)]

@@ -76,7 +76,7 @@ class EnvTarget:
         """The task this target plays (read from its file unless already stored)."""
         if self.task is not None or self.task_path is None:
             return self.task
-        return load_task(self.task_path)[0]
+        return anchored_task(*load_task(self.task_path))
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], task: dict[str, Any] | None = None,
@@ -89,6 +89,30 @@ class EnvTarget:
             gym_id=data.get("gym_id"),
             task=None if task is None else validate(TaskConfig, task, f"{source}: task"),
         )
+
+
+def anchored_task(task: TaskConfig, base_dir: Path) -> TaskConfig:
+    """``task`` with the robot, plate and plugging-map paths it reads made absolute, resolved
+    against ``base_dir`` (its file's folder) as the world builder does: a copy stored in a run
+    folder then reads the same files wherever it is built from (not relative to the project).
+    A plate file's own plugging path stays relative to that file, as it is read."""
+    from tubeclimb.config.base import resolve_path
+    from tubeclimb.config.plate import MapPlugging, PlateConfig
+    from tubeclimb.config.task import robot_path
+    from tubeclimb.plate.build import plate_path
+
+    plate: PlateConfig | str
+    if isinstance(task.plate, PlateConfig):
+        plate = task.plate
+        if isinstance(plate.plugging, MapPlugging):
+            csv = str(resolve_path(plate.plugging.csv, base_dir).resolve())
+            plate = plate.model_copy(
+                update={"plugging": plate.plugging.model_copy(update={"csv": csv})}
+            )
+    else:
+        plate = str(plate_path(resolve_path(task.plate, base_dir)).resolve())
+    robot = str(robot_path(task, base_dir).resolve())
+    return task.model_copy(update={"plate": plate, "robot": robot})
 
 
 def resolve_env(spec: str) -> EnvTarget:

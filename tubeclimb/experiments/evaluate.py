@@ -67,6 +67,8 @@ def evaluate_run(
     _, cfg, target, _ = run.settings()
     if env is not None:
         target = resolve_env(env)
+    else:  # the run's own task: the files it reads by path as they were at training
+        run.check_inputs()
     model_file = _model_file(run, which)
     eval_env = make_eval_env(target)
     try:

@@ -3,6 +3,9 @@
 A run folder holds (RL-Zoo style):
 
 - ``config.yml``: the resolved agent config (after ``--set``), the environment and the task;
+- ``inputs.yml``: the sha256 of every file the task reads (plate YAML, plugging map, robot
+  YAML): the stored task still names them by path, so ``evaluate`` and ``--resume`` refuse
+  when one changed (:meth:`RunDir.check_inputs`) instead of scoring on another plate;
 - ``args.yml``: the command-line arguments; ``command.txt``: the command as typed;
 - ``meta.yml``: seed, git commit (and whether the tree had changes), package versions;
 - ``0.monitor.csv``: training episodes; ``evaluations.npz``: the periodic evaluations;
@@ -18,6 +21,7 @@ preparation can be undone, so a command that fails leaves the folder as it was.
 
 from __future__ import annotations
 
+import hashlib
 import os
 import platform
 import shlex
@@ -33,10 +37,14 @@ from typing import Any
 import yaml
 
 from tubeclimb.config.agent import AgentConfig, apply_overrides
-from tubeclimb.config.base import PROJECT_ROOT, ConfigError, load_yaml
+from tubeclimb.config.base import PROJECT_ROOT, ConfigError, load_model, load_yaml, resolve_path
+from tubeclimb.config.plate import MapPlugging, PlateConfig
+from tubeclimb.config.task import TaskConfig, robot_path
 from tubeclimb.experiments.envs import EnvTarget
 
 CONFIG_FILE = "config.yml"
+#: The sha256 of the files the run's task reads (see the module docstring).
+INPUTS_FILE = "inputs.yml"
 
 
 @dataclass(frozen=True)
@@ -80,6 +88,10 @@ class RunDir:
         if task is not None:
             config["task"] = task.model_dump(mode="json")
         _write_yaml(self.config_file, config)
+        if task is not None:
+            base_dir = PROJECT_ROOT if target.task_path is None else target.task_path.parent
+            digests = {str(f): _sha256(f) for f in task_input_files(task, base_dir)}
+            _write_yaml(self.path / INPUTS_FILE, {"sha256": digests})
         _write_yaml(self.path / "args.yml", {k: _plain(v) for k, v in args.items()})
         command = " ".join(shlex.quote(part) for part in ["tubeclimb", *sys.argv[1:]])
         (self.path / "command.txt").write_text(command + "\n", encoding="utf-8")
@@ -100,6 +112,24 @@ class RunDir:
             )
         except (KeyError, TypeError, AttributeError) as exc:
             raise ConfigError(f"{source}: not a run config ({type(exc).__name__}: {exc})") from None
+
+    def check_inputs(self) -> None:
+        """A one-line :class:`ConfigError` when a file the run's task reads by path (plate,
+        plugging map, robot) changed or vanished since training started: the stored task
+        would then build another environment than the one the model was trained on. Run
+        folders written before ``inputs.yml`` existed are not checked."""
+        file = self.path / INPUTS_FILE
+        if not file.is_file():
+            return
+        digests = load_yaml(file).get("sha256") or {}
+        for name, digest in digests.items():
+            path = Path(name)
+            if not path.is_file():
+                raise ConfigError(f"{path}: read by the task of run {self.path}, now missing; "
+                                  "restore it or start a new run")
+            if _sha256(path) != digest:
+                raise ConfigError(f"{path}: changed since run {self.path} started (sha256 "
+                                  f"differs from its {INPUTS_FILE}); restore it or start a new run")
 
     def update_total_timesteps(self, total: int) -> None:
         """Record a new training budget (``--resume --timesteps T``) in ``config.yml``."""
@@ -150,6 +180,28 @@ def prepare_run_folder(path: Path, overwrite: bool) -> PreparedRun:
                 folder.rmdir()
 
     return PreparedRun(RunDir(path), commit, abort)
+
+
+def task_input_files(task: TaskConfig, base_dir: Path) -> list[Path]:
+    """The files building ``task``'s environment reads, resolved as the world builder does:
+    the robot YAML, the plate YAML (a path or a bare plate name) and a plugging-map CSV
+    (relative to the plate YAML, or to ``base_dir`` for an inline plate)."""
+    from tubeclimb.plate.build import plate_path
+
+    files = [robot_path(task, base_dir)]
+    if isinstance(task.plate, PlateConfig):
+        plate, plate_dir = task.plate, base_dir
+    else:
+        plate_file = plate_path(resolve_path(task.plate, base_dir))
+        plate, plate_dir = load_model(PlateConfig, plate_file), plate_file.parent
+        files.append(plate_file)
+    if isinstance(plate.plugging, MapPlugging):
+        files.append(resolve_path(plate.plugging.csv, plate_dir))
+    return [f.resolve() for f in files]
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def run_metadata(seed: int) -> dict[str, Any]:

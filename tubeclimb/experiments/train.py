@@ -188,6 +188,7 @@ def _plan_resume(path: Path, timesteps: int | None) -> _Plan:
     """Read and check everything a resume needs; nothing is written before training starts."""
     run = RunDir.open(path)
     agent_name, cfg, target, seed = run.settings()
+    run.check_inputs()
     if timesteps is not None:
         cfg = with_budget(cfg, timesteps)
     checkpoint = read_checkpoint(run.checkpoints)
