@@ -341,8 +341,8 @@ class TaskConfig(StrictModel):
     )
     compiled_masks: bool = Field(
         True,
-        description="Compute the landing geometry with the compiled (numba) kernel; the same "
-        "tables as the numpy route, only faster.",
+        description="Compute the landing tables and sample episodes with the compiled (numba) "
+        "twins in tubeclimb.env.compiled; the same tables as the numpy reference, only faster.",
     )
     mask_cache: bool = Field(
         True,

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from tubeclimb.config.base import validate
+from tubeclimb.config.base import ConfigError, validate
 from tubeclimb.config.plate import PlateConfig
 from tubeclimb.config.task import TaskConfig, robot_path
 from tubeclimb.env.compiled.oracle import CompiledLandingOracle
@@ -119,6 +119,12 @@ def _cached_world(task_json: str, base_dir: str) -> World:
     robot = load_robot(robot_path(task, root))
     yaw = float(task.base_yaw_rad)
     workspace = compute_or_load_workspace(robot, plate.lattice, yaws=(yaw,))
+    if workspace.offsets.shape[0] == 0:  # else Discrete(0) deep inside the environment
+        raise ConfigError(
+            f"task {task.name}: no candidate foot-point: the robot's workspace reaches no hole "
+            f"of the {plate.lattice.kind} lattice of pitch {plate.lattice.pitch} mm at yaw "
+            f"{yaw} rad, so the environment would have no action"
+        )
     checker = StanceChecker(robot, plate.keepouts)
     bm = task.base_motion
     planner = BaseMotionPlanner(
