@@ -29,7 +29,8 @@ def test_overwrite_leaves_nothing_of_the_previous_run(
     # 60 steps, no evaluation due (eval_freq 100): a fresh run has no best model.
     assert main(tiny_argv(0, 60, "--overwrite")) == 0
     after = {p.name for p in run.iterdir()}
-    assert after == {"config.yml", "args.yml", "command.txt", "meta.yml", "0.monitor.csv",
+    assert after == {"config.yml", "inputs.yml", "args.yml", "command.txt", "meta.yml",
+                     "0.monitor.csv",
                      "final_model.zip", "checkpoints", "md3qn_1"}
     assert sum(monitor_lengths(run)) <= 60
     assert not list(run.parent.glob(".*"))  # the previous run is gone, not hidden beside

@@ -82,7 +82,7 @@ class LegReplayBuffer(ReplayBuffer):
         """The swing leg of the transition stored last by environment ``env_index``."""
         return int(self.legs[(self.pos - 1) % self.buffer_size, env_index])
 
-    def sample(  # type: ignore[override]
+    def sample(
         self, batch_size: int, env: VecNormalize | None = None, leg: int | None = None
     ) -> Any:
         """SB3's uniform sample; with ``leg``, uniform (with replacement) among that leg's
@@ -114,7 +114,7 @@ class LegReplayBuffer(ReplayBuffer):
             raise ValueError(f"no stored transition of leg {leg} yet")
         return slots[np.random.randint(0, len(slots), size=batch_size)]
 
-    def _get_samples(  # type: ignore[override]
+    def _get_samples(
         self,
         batch_inds: np.ndarray,
         env: VecNormalize | None = None,
@@ -132,7 +132,7 @@ class LegReplayBuffer(ReplayBuffer):
         return ReplayBufferSamples(*self._rows(batch_inds, env_indices, env))
 
     def _rows(self, batch_inds: np.ndarray, env_indices: np.ndarray, env: VecNormalize | None
-              ) -> tuple[th.Tensor, ...]:
+              ) -> tuple[th.Tensor, th.Tensor, th.Tensor, th.Tensor, th.Tensor]:
         """(observations, actions, next observations, dones, rewards) of the rows, as tensors."""
         if self.optimize_memory_usage:
             next_obs = self.observations[(batch_inds + 1) % self.buffer_size, env_indices, :]
@@ -150,7 +150,7 @@ class LegReplayBuffer(ReplayBuffer):
             self._fresh_to_torch(self._normalize_reward(rewards, env)),
         )
 
-    def _fresh_to_torch(self, array: np.ndarray) -> th.Tensor:
+    def _fresh_to_torch(self, array: np.ndarray | dict[str, np.ndarray]) -> th.Tensor:
         """``to_torch`` of an array no one else holds: the tensor may share its memory."""
         return th.as_tensor(array, device=self.device)
 

@@ -134,13 +134,14 @@ class MD3QN(DQN):
         finished "episode"s.
     """
 
-    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {  # type: ignore[assignment]
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
         "MlpPolicy": MD3QNPolicy,
         "CnnPolicy": MD3QNCnnPolicy,
         "MultiInputPolicy": MD3QNMultiInputPolicy,
         "MD3QNPolicy": MD3QNPolicy,
     }
     policy: MD3QNPolicy
+    action_space: spaces.Discrete  # DQN acts on Discrete spaces only (SB3 checks it)
     q_net: MaskedQNetwork
     q_net_target: MaskedQNetwork
 
@@ -274,8 +275,8 @@ class MD3QN(DQN):
                                          "swing_slice": self.swing_slice}
         super()._setup_model()
         # Loading copies weights into these same tensors, so the lists stay valid.
-        self._online_parameters = list(self.q_net.parameters())
-        self._target_parameters = list(self.q_net_target.parameters())
+        self._online_parameters: list[th.Tensor] = list(self.q_net.parameters())
+        self._target_parameters: list[th.Tensor] = list(self.q_net_target.parameters())
         #: With per-leg training and no shared trunk, the Polyak steps wait per leg until the
         #: leg's target is read or its online network changes (:mod:`tubeclimb.agents.targets`).
         self._lazy_targets: LazyLegTargets | None = None
@@ -311,7 +312,7 @@ class MD3QN(DQN):
                 "_lazy_targets"]
 
     # ----------------------------------------------------------------- acting
-    def predict(  # type: ignore[override]
+    def predict(
         self,
         observation: np.ndarray | dict[str, np.ndarray],
         state: tuple[np.ndarray, ...] | None = None,
@@ -357,6 +358,7 @@ class MD3QN(DQN):
         n_envs: int = 1,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Warm-up: uniform among valid actions; afterwards :meth:`predict` with the env masks."""
+        assert self.env is not None, "MD3QN acts in its env"
         masks = get_action_masks(self.env) if self.use_masking else None
         self._update_exploration_rate(before_acting=True)
         if self.num_timesteps < learning_starts:
@@ -473,7 +475,7 @@ class MD3QN(DQN):
         leg = buffer.last_leg(self._n_updates % self.n_envs)
         return buffer.sample(batch_size, env=self._vec_normalize_env, leg=leg), leg
 
-    def learn(  # type: ignore[override]
+    def learn(
         self: SelfMD3QN,
         total_timesteps: int,
         callback: MaybeCallback = None,

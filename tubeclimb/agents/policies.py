@@ -20,7 +20,7 @@ extractors ``FlattenExtractor``, ``NatureCNN``, ``CombinedExtractor``) with thes
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import torch as th
@@ -124,7 +124,7 @@ class MaskedQNetwork(QNetwork):
         """``self(obs).gather(1, actions)`` (B, 1), the same floats without the (B, N) table."""
         return self.q_net.aggregate_at(self.raw(obs, legs), actions)
 
-    def _predict(  # type: ignore[override]
+    def _predict(
         self,
         observation: PyTorchObs,
         deterministic: bool = True,
@@ -202,7 +202,7 @@ class MD3QNPolicy(DQNPolicy):
         net_args = self._update_features_extractor(self.net_args, features_extractor=None)
         return MaskedQNetwork(**net_args).to(self.device)
 
-    def _predict(  # type: ignore[override]
+    def _predict(
         self,
         obs: PyTorchObs,
         deterministic: bool = True,
@@ -210,7 +210,7 @@ class MD3QNPolicy(DQNPolicy):
     ) -> th.Tensor:
         return self.q_net._predict(obs, deterministic=deterministic, action_masks=action_masks)
 
-    def predict(  # type: ignore[override]
+    def predict(
         self,
         observation: np.ndarray | dict[str, np.ndarray],
         state: tuple[np.ndarray, ...] | None = None,
@@ -225,7 +225,8 @@ class MD3QNPolicy(DQNPolicy):
             actions = self._predict(
                 obs_tensor, deterministic=deterministic, action_masks=action_masks
             )
-        actions_np = actions.cpu().numpy().reshape((-1, *self.action_space.shape))
+        shape = cast(tuple[int, ...], self.action_space.shape)  # set for every Box/Discrete
+        actions_np = actions.cpu().numpy().reshape((-1, *shape))
         if not vectorized_env:
             actions_np = actions_np.squeeze(axis=0)
         return actions_np, state

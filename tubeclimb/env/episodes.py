@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tubeclimb.config.base import ConfigError
-from tubeclimb.config.task import TaskConfig
+from tubeclimb.config.task import LegName, TaskConfig
 from tubeclimb.env.support import project_onto_region, snap_inside, support_halfplanes
 from tubeclimb.geometry import to_world, triangle_margin
 
@@ -243,13 +243,13 @@ class EpisodeSampler:
         return (base_xy, feet_ij) if self.stands(base_xy, plate.lattice.to_xy(feet_ij)) else None
 
 
-def start_holes(feet: dict[str, tuple[int, int]], plate: Any, source: str) -> IntArray:
+def start_holes(feet: dict[LegName, tuple[int, int]], plate: Any, source: str) -> IntArray:
     """Lattice coordinates (4, 2) of explicit start holes given as (row, column) per leg.
 
     A hole that cannot take a toe (off the plate, plugged, in a keep-out) or one shared by two
     feet is a user mistake in the task file: one line naming the key and what is allowed.
     """
-    legs = ("lf", "rf", "rb", "lb")
+    legs: tuple[LegName, ...] = ("lf", "rf", "rb", "lb")
     rowcol = np.array([feet[leg] for leg in legs], dtype=np.int64)
     feet_ij = plate.lattice.rowcol_to_ij(rowcol)
     for leg, ij in zip(legs, feet_ij, strict=True):

@@ -83,6 +83,8 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
     #: (MD3QN's ``per_leg=None``) turn per-leg networks on only for envs that say they carry
     #: one, never on the guess that some [0, 1]-bounded entries are a one-hot.
     swing_onehot_slice: tuple[int, int] = (SWING_ONEHOT.start, SWING_ONEHOT.stop)
+    #: gymnasium's ``Env`` types it by the observation type only; here it is always a Box.
+    observation_space: spaces.Box  # type: ignore[assignment]
 
     def __init__(
         self,
@@ -274,7 +276,7 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
             "distance_to_goal": dist,
         })
         if terminated or truncated:
-            self._finish(info, reason if terminated else TRUNCATED)
+            self._finish(info, TRUNCATED if reason is None else reason)  # terminated: a reason
         return self._obs(), float(reward), terminated, truncated, info
 
     def render(self) -> NDArray[np.uint8] | None:

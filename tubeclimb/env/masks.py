@@ -337,6 +337,7 @@ class LandingOracle:
                 base, feet_ij, swing, dest, None if use_memo else plate_codes == Reason.LANDABLE
             )
             if use_memo:
+                assert key is not None  # set above whenever use_memo
                 self._store(key, reasons.copy(), target, ref)  # ``reasons`` changes below
         else:
             self.hits += 1

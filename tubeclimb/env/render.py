@@ -156,7 +156,7 @@ def top_view(scene: Scene, size_px: int = 640, dpi: int = 100) -> NDArray[np.uin
     if scene.title:
         ax.set_title(scene.title, fontsize=9)
     fig.canvas.draw()
-    rgba = np.asarray(fig.canvas.buffer_rgba())
+    rgba = np.asarray(fig.canvas.buffer_rgba())  # type: ignore[attr-defined]  # Agg canvas
     return np.ascontiguousarray(rgba[..., :3])
 
 

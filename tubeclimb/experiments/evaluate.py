@@ -109,8 +109,10 @@ def _evaluate(
             rows.append(row)
 
     masked = cfg.uses_masking
+    # sb3-contrib annotates its evaluation with MaskablePPO; it calls only predict(action_masks=)
     evaluate_policy(
-        model, eval_env, n_eval_episodes=count, callback=record, use_masking=masked, warn=False
+        model,  # type: ignore[arg-type]
+        eval_env, n_eval_episodes=count, callback=record, use_masking=masked, warn=False
     )
     result = Evaluation(summarize(rows), rows, model_file, target.name)
     if save:

@@ -234,7 +234,7 @@ def _keep_evaluations_up_to(path: Path, step: int) -> None:
     with np.load(path, allow_pickle=False) as data:
         keep = int(np.sum(data["timesteps"] <= step))
         arrays = {name: data[name][:keep] for name in data.files}
-    np.savez(path, **arrays)  # type: ignore[arg-type]
+    np.savez(path, **arrays)
 
 
 def _run(plan: _Plan, stops: StopRequests, progress_bar: bool, verbose: int) -> TrainResult:

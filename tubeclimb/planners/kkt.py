@@ -245,7 +245,8 @@ class CvxpyDesiredBase:
         self._upper = self._x <= self._hi
         objective = cp.Minimize(0.5 * cp.sum_squares(self._x - self._d))
         self._problem = cp.Problem(objective, [self._lower, self._upper])
-        if not self._problem.is_dcp(dpp=True):  # pragma: no cover - guards the formulation
+        # cvxpy annotates is_dcp without the ``dpp`` keyword its caching decorator passes on.
+        if not self._problem.is_dcp(dpp=True):  # type: ignore[call-arg]  # pragma: no cover
             raise RuntimeError("desired-base problem is not DPP; it would be rebuilt per call")
         self.active_tol = active_tol
         self.solver_options = {

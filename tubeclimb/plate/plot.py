@@ -16,7 +16,7 @@ matplotlib.use("Agg")  # plots are written to files; never require a display
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.collections import EllipseCollection, PatchCollection  # noqa: E402
-from matplotlib.patches import Circle, Rectangle  # noqa: E402
+from matplotlib.patches import Circle, Patch, Rectangle  # noqa: E402
 
 from tubeclimb.plate.outline import DiskOutline  # noqa: E402
 from tubeclimb.plate.plate import TubePlate  # noqa: E402
@@ -26,7 +26,7 @@ PLUGGED = "#c0392b"
 KEEPOUT = "#f39c12"
 
 
-def _holes(ax: Axes, xy, diameter: float, **style) -> None:  # type: ignore[no-untyped-def]
+def _holes(ax: Axes, xy, diameter: float, **style) -> None:
     if len(xy) == 0:
         return
     ax.add_collection(EllipseCollection(
@@ -56,7 +56,7 @@ def draw_plate(ax: Axes, plate: TubePlate, *, show_keepouts: bool = True,
     _holes(ax, xy[plugged], plate.hole_diameter, facecolors=PLUGGED, edgecolors=PLUGGED,
            linewidths=0.6, zorder=1)
     if show_keepouts and not plate.keepouts.empty:
-        zones = [Circle((c[0], c[1]), c[2]) for c in plate.keepouts.circles]
+        zones: list[Patch] = [Circle((c[0], c[1]), c[2]) for c in plate.keepouts.circles]
         zones += [Rectangle((r[0], r[1]), r[2] - r[0], r[3] - r[1]) for r in plate.keepouts.rects]
         ax.add_collection(PatchCollection(zones, facecolor=KEEPOUT, edgecolor=KEEPOUT,
                                           alpha=0.35, hatch="//", zorder=2))

@@ -416,10 +416,12 @@ def main() -> None:
     import time
 
     from tubeclimb.plate import Lattice  # runtime import: the plate package is optional here
+    from tubeclimb.plate.lattice import LatticeKind
     from tubeclimb.robot.model import load_robot
 
     robot = load_robot()
-    for kind, pitch in (("square", 27.43), ("triangular", 24.89)):
+    kinds: tuple[tuple[LatticeKind, float], ...] = (("square", 27.43), ("triangular", 24.89))
+    for kind, pitch in kinds:
         lattice = Lattice(kind, pitch)
         t0 = time.perf_counter()
         ws = compute_or_load_workspace(robot, lattice)

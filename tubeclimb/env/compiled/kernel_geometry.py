@@ -61,7 +61,7 @@ class KernelGeometry:
             use_centre=max_offset is not None and bool(np.isfinite(max_offset)),
             nominal_offset=np.ascontiguousarray(nominal_offset, dtype=np.float64),
             basis=basis,
-            inv_basis=np.linalg.inv(basis),
+            inv_basis=np.asarray(np.linalg.inv(basis), dtype=np.float64),
             subdivisions=float(subdivisions),
         )
         self.planner = PlannerParams(

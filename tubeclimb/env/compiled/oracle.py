@@ -80,6 +80,7 @@ class CompiledLandingOracle(LandingOracle):
                     self.landing_geometry(base, feet_xy, swing, dest, idx, rel, desired, raw)
                 count = finish_table_nb(rel, plate_c, raw, reasons, mask, target)
             if use_memo:
+                assert key is not None  # a memo key whenever use_memo
                 self._store(key, rel, raw, ref)
         return LandingTable(swing, mask, reasons, feet_ij[swing].copy(), self.offsets, desired,
                             target, count)
