@@ -14,7 +14,7 @@ ARGS   ?=
 export OMP_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
 
-.PHONY: setup test sb3-suite train bench figures tensorboard lint format clean
+.PHONY: setup test sb3-suite train bench figures tensorboard lint typecheck format clean
 
 $(STAMP): setup.cfg pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -47,6 +47,9 @@ tensorboard: $(STAMP)  ## serve runs/ on http://127.0.0.1:6006
 
 lint: $(STAMP)
 	$(BIN)/ruff check tubeclimb tests bench
+
+typecheck: $(STAMP)  ## mypy over tubeclimb/ (settings in pyproject.toml)
+	$(BIN)/mypy tubeclimb
 
 format: $(STAMP)
 	$(BIN)/ruff format tubeclimb tests bench

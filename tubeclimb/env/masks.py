@@ -45,7 +45,8 @@ from tubeclimb.env.support import (
     snap_inside,
     support_halfplanes,
 )
-from tubeclimb.planners.base_motion import BaseMotionPlanner, BatchPlan
+from tubeclimb.planners.base_motion import BatchPlan
+from tubeclimb.protocols import CheckerLike, LatticeLike, PlannerLike, PlateLike
 
 __all__ = ["LandingOracle", "LandingTable", "PlateCodes", "Reason", "StanceFeasibility",
            "memo_entry", "plan_landing_motions"]
@@ -67,7 +68,7 @@ LegsOkFn = Callable[[FloatArray, IntArray], NDArray[np.bool_]]
 
 
 def plan_landing_motions(
-    planner: BaseMotionPlanner,
+    planner: PlannerLike,
     current: FloatArray,
     yaw: float,
     support_feet: FloatArray,
@@ -150,7 +151,7 @@ class StanceFeasibility:
     the base at each point. A faster backend with the same interface can replace it.
     """
 
-    def __init__(self, checker: Any, yaw: float) -> None:
+    def __init__(self, checker: CheckerLike, yaw: float) -> None:
         self.checker = checker
         self.yaw = float(yaw)
 
@@ -177,7 +178,7 @@ class PlateCodes:
     candidate of a foot on the plate, so no bounds check is needed.
     """
 
-    def __init__(self, plate: Any, pad: int) -> None:
+    def __init__(self, plate: PlateLike, pad: int) -> None:
         holes = plate.all_holes()
         lo = holes.min(axis=0) - pad
         hi = holes.max(axis=0) + pad
@@ -227,10 +228,10 @@ class LandingOracle:
         *,
         offsets: IntArray,
         leg_valid: NDArray[np.bool_],
-        lattice: Any,
+        lattice: LatticeLike,
         yaw: float,
         threshold: float,
-        planner: Any,
+        planner: PlannerLike,
         feasibility: StanceFeasibility,
         keepouts: Any = None,
         keepout_radius: float = np.inf,
@@ -264,7 +265,7 @@ class LandingOracle:
         self.direction_bins = int(direction_bins)
         self.max_memo = int(max_memo)
         self._inv_basis = np.linalg.inv(self.basis)
-        self._codes: dict[int, tuple[Any, PlateCodes]] = {}
+        self._codes: dict[int, tuple[PlateLike, PlateCodes]] = {}
         #: state key -> (plate-independent reasons (N,) int8, landable actions, their targets
         #: relative to the swing foot (K, 2) mm): ~N + 24 K bytes, ready for the hit path
         self.memo: dict[tuple, tuple[NDArray[np.int8], IntArray, FloatArray]] = {}
@@ -276,7 +277,7 @@ class LandingOracle:
         """N, the size of the action set."""
         return self.offsets.shape[0]
 
-    def plate_codes(self, plate: Any) -> PlateCodes:
+    def plate_codes(self, plate: PlateLike) -> PlateCodes:
         """The reason-code grid of ``plate`` (kept for the last few plates seen)."""
         got = self._codes.get(id(plate))
         if got is None or got[0] is not plate:
@@ -320,7 +321,7 @@ class LandingOracle:
         return dest, (1, int(rel[0]), int(rel[1]))
 
     def evaluate(
-        self, plate: Any, base: FloatArray, feet_ij: IntArray, swing: int, goal: FloatArray,
+        self, plate: PlateLike, base: FloatArray, feet_ij: IntArray, swing: int, goal: FloatArray,
         feet_xy: FloatArray | None = None,
     ) -> LandingTable:
         """The landing table of the state (base mm, feet ij, swing leg) toward ``goal`` (mm).

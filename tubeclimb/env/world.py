@@ -20,7 +20,7 @@ from collections.abc import Callable
 from dataclasses import InitVar, dataclass, field
 from functools import cached_property, lru_cache
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -33,6 +33,7 @@ from tubeclimb.env.episodes import EpisodeSampler
 from tubeclimb.env.fastcheck import TableFeasibility
 from tubeclimb.env.masks import LandingOracle
 from tubeclimb.geometry import to_world
+from tubeclimb.protocols import CheckerLike, PlannerLike, PlateLike
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,30 +45,30 @@ class World:
 
     task: TaskConfig
     base_dir: Path
-    plate: Any
+    plate: PlateLike
     robot: Any
     workspace: Any
-    checker: Any
-    planner: Any
+    checker: CheckerLike
+    planner: PlannerLike
     oracle: LandingOracle
     make_sampler: InitVar[Callable[[World], EpisodeSampler]]
     sampler: EpisodeSampler = field(init=False)
-    _plates: dict[int | None, Any] = field(default_factory=dict)
+    _plates: dict[int | None, PlateLike] = field(default_factory=dict)
 
     def __post_init__(self, make_sampler: Callable[[World], EpisodeSampler]) -> None:
         object.__setattr__(self, "sampler", make_sampler(self))  # the frozen dataclass idiom
 
-    def plate_for(self, seed: int | None) -> Any:
+    def plate_for(self, seed: int | None) -> PlateLike:
         """The plate of an episode: the task's plate, plus random plugging drawn from ``seed``."""
         if seed is None or self.task.plugging is None:
             return self.plate
         got = self._plates.get(seed)
         if got is None:
-            from tubeclimb.plate import random_plugging
+            from tubeclimb.plate import TubePlate, random_plugging
 
             plug = self.task.plugging
             extra = random_plugging(
-                self.plate,
+                cast(TubePlate, self.plate),  # built by _load_plate: a TubePlate
                 plug.fraction,
                 plug.mode,
                 np.random.default_rng(seed),
@@ -93,7 +94,7 @@ class World:
         return PyBulletStanceChecker(self.robot, self.plate.keepouts)
 
 
-def _load_plate(task: TaskConfig, base_dir: Path) -> Any:
+def _load_plate(task: TaskConfig, base_dir: Path) -> PlateLike:
     from tubeclimb.config.base import resolve_path
     from tubeclimb.plate import build_plate, load_plate
 
