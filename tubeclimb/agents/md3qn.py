@@ -57,23 +57,31 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import polyak_update
 from torch.nn import functional as F
 
+from tubeclimb.agents.acting import (
+    acting_masks,
+    decayed_exploration_rate,
+    epsilon_greedy,
+    warmup_actions,
+)
 from tubeclimb.agents.buffers import (
     MASK_INFO_KEY,
     LegReplayBuffer,
     MaskableDictReplayBuffer,
     MaskableReplayBuffer,
 )
-from tubeclimb.agents.masking import bootstrap_values, sample_valid_action
+from tubeclimb.agents.masking import bootstrap_values
 from tubeclimb.agents.next_masks import infos_with_next_masks
-from tubeclimb.agents.options import HEAD_FLAGS, check_leg_options, checked_mask_slice
+from tubeclimb.agents.options import (
+    HEAD_FLAGS,
+    check_leg_options,
+    checked_mask_slice,
+    resolved_leg_options,
+)
 from tubeclimb.agents.policies import (
-    DEFAULT_SWING_SLICE,
     MaskedQNetwork,
     MD3QNCnnPolicy,
     MD3QNMultiInputPolicy,
     MD3QNPolicy,
-    carries_swing_onehot,
-    check_swing_slice,
 )
 from tubeclimb.agents.targets import LazyLegTargets
 from tubeclimb.agents.torch_speed import clip_grad_norm_, soft_update
@@ -98,9 +106,10 @@ class MD3QN(DQN):
         targets: ``info["action_mask"]`` where the env reports it, else ``action_masks()``
         after the step (see :meth:`_store_transition`).
     :param per_leg: one network per leg, routed by the swing-leg one-hot (the paper's four).
-        None (default): on where the observation can hold the one-hot at ``swing_slice`` (a
-        flat Box bounded to [0, 1] there, :func:`~tubeclimb.agents.policies.carries_swing_onehot`),
-        off elsewhere; True on any other observation is a ``ValueError``.
+        None (default): on where the env declares its one-hot (attribute
+        ``swing_onehot_slice``, as TubeClimb's envs do), off elsewhere: an observation's
+        bounds cannot tell a one-hot from other [0, 1] entries. True on an observation that
+        cannot hold the one-hot at ``swing_slice`` is a ``ValueError``.
     :param share_trunk: with ``per_leg``, shared hidden layers and per-leg output layers
         (True without per-leg networks is a ``ValueError``).
     :param leg_batches: with ``per_leg``, each gradient step trains the network of the leg that
@@ -109,7 +118,8 @@ class MD3QN(DQN):
         with ``share_trunk``). False: mixed batches, every row through its own leg's network.
         None (default): True with per-leg networks, False without; True without them is a
         ``ValueError``.
-    :param swing_slice: ``(start, stop)`` of the swing-leg one-hot in the observation.
+    :param swing_slice: ``(start, stop)`` of the swing-leg one-hot in the observation; None
+        (default): the env's declared slice, else ``(12, 16)`` (TubeClimb's layout).
     :param mask_slice: ``(start, stop)`` of the N landability flags in a flat observation
         (TubeClimb's ``MASK_SLICE``), or None. With it, :meth:`predict` without
         ``action_masks`` masks with these flags, so SB3's ``evaluate_policy`` and
@@ -124,13 +134,14 @@ class MD3QN(DQN):
         finished "episode"s.
     """
 
-    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {  # type: ignore[assignment]
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
         "MlpPolicy": MD3QNPolicy,
         "CnnPolicy": MD3QNCnnPolicy,
         "MultiInputPolicy": MD3QNMultiInputPolicy,
         "MD3QNPolicy": MD3QNPolicy,
     }
     policy: MD3QNPolicy
+    action_space: spaces.Discrete  # DQN acts on Discrete spaces only (SB3 checks it)
     q_net: MaskedQNetwork
     q_net_target: MaskedQNetwork
 
@@ -167,7 +178,7 @@ class MD3QN(DQN):
         per_leg: bool | None = None,
         share_trunk: bool = False,
         leg_batches: bool | None = None,
-        swing_slice: tuple[int, int] = DEFAULT_SWING_SLICE,
+        swing_slice: tuple[int, int] | None = None,
         mask_slice: tuple[int, int] | None = None,
         exploration_per_env: bool = True,
         exploration_decay: float | None = None,
@@ -222,7 +233,7 @@ class MD3QN(DQN):
         self.per_leg = per_leg
         self.share_trunk = share_trunk
         self.leg_batches = leg_batches
-        self.swing_slice = (int(swing_slice[0]), int(swing_slice[1]))
+        self.swing_slice = swing_slice
         self.mask_slice = mask_slice
         self.exploration_per_env = exploration_per_env
         self.exploration_decay = exploration_decay
@@ -242,25 +253,15 @@ class MD3QN(DQN):
 
     # ------------------------------------------------------------------ setup
     def _setup_model(self) -> None:
-        # save() stores tuples as lists; keep the slice a tuple so flags compare equal after load.
-        self.swing_slice = (int(self.swing_slice[0]), int(self.swing_slice[1]))
-        if self.per_leg is None:
-            self.per_leg = carries_swing_onehot(self.observation_space, self.swing_slice)
-            check_leg_options(self.per_leg, self.share_trunk, self.leg_batches)
-        elif self.per_leg and self.observation_space is not None:
-            check_swing_slice(self.swing_slice, self.observation_space)  # before the buffers
-        if self.leg_batches is None:
-            self.leg_batches = self.per_leg
+        self.per_leg, self.swing_slice, self.leg_batches = resolved_leg_options(
+            self.per_leg, self.swing_slice, self.share_trunk, self.leg_batches, self.env,
+            self.observation_space,
+        )  # before the buffers, which read them
         self.mask_slice = checked_mask_slice(
             self.mask_slice, self.observation_space, self.action_space
         )
         # The policy's copy of the head flags (saved with it, so a policy loads alone too).
-        self.policy_kwargs.update(
-            dueling=self.dueling,
-            per_leg=self.per_leg,
-            share_trunk=self.share_trunk,
-            swing_slice=self.swing_slice,
-        )
+        self.policy_kwargs.update({key: getattr(self, key) for key in HEAD_FLAGS})
         if self.use_masking:
             masked_buffer = (
                 MaskableDictReplayBuffer
@@ -274,8 +275,8 @@ class MD3QN(DQN):
                                          "swing_slice": self.swing_slice}
         super()._setup_model()
         # Loading copies weights into these same tensors, so the lists stay valid.
-        self._online_parameters = list(self.q_net.parameters())
-        self._target_parameters = list(self.q_net_target.parameters())
+        self._online_parameters: list[th.Tensor] = list(self.q_net.parameters())
+        self._target_parameters: list[th.Tensor] = list(self.q_net_target.parameters())
         #: With per-leg training and no shared trunk, the Polyak steps wait per leg until the
         #: leg's target is read or its online network changes (:mod:`tubeclimb.agents.targets`).
         self._lazy_targets: LazyLegTargets | None = None
@@ -311,7 +312,7 @@ class MD3QN(DQN):
                 "_lazy_targets"]
 
     # ----------------------------------------------------------------- acting
-    def predict(  # type: ignore[override]
+    def predict(
         self,
         observation: np.ndarray | dict[str, np.ndarray],
         state: tuple[np.ndarray, ...] | None = None,
@@ -320,45 +321,13 @@ class MD3QN(DQN):
         action_masks: np.ndarray | None = None,
     ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
         """``DQN.predict`` (epsilon-greedy, greedy with ``deterministic``) with MaskablePPO's
-        signature: an array of the action space's shape for one observation, (n,) for n.
-
-        With ``use_masking``, ``action_masks`` (N,) or (n, N) restricts both the greedy and
-        the random choice; without them, the observation's flags at ``mask_slice`` (when set).
-        An unmasked variant ignores masks (it acts as trained). The epsilon coin: one per
-        observation (``exploration_per_env``), or one for the batch as in ``DQN``.
-        """
-        masks = self._acting_masks(observation, action_masks)
+        signature. With ``use_masking``, ``action_masks`` (N,) or (n, N), else the flags at
+        ``mask_slice``, restrict the greedy and the random choice (:mod:`~.acting`)."""
+        masks = acting_masks(observation, action_masks, self.use_masking, self.mask_slice)
         if deterministic:
             return self.policy.predict(observation, state, episode_start, True, action_masks=masks)
-        vectorized = self.policy.is_vectorized_observation(observation)
-        n_batch = _batch_size(observation) if vectorized else 1
-        coins = np.random.rand(n_batch if self.exploration_per_env else 1)
-        explore = np.broadcast_to(coins < self.exploration_rate, (n_batch,))
-        if explore.all():
-            actions = np.zeros(n_batch, dtype=np.int64)
-        else:
-            greedy, state = self.policy.predict(
-                observation, state, episode_start, False, action_masks=masks
-            )
-            actions = np.asarray(greedy).reshape(n_batch)
-        mask_rows = None if masks is None else np.asarray(masks, dtype=bool).reshape(n_batch, -1)
-        for i in np.flatnonzero(explore):
-            actions[i] = sample_valid_action(
-                self.action_space, None if mask_rows is None else mask_rows[i]
-            )
-        return (actions if vectorized else np.asarray(actions[0])), state
-
-    def _acting_masks(
-        self, observation: np.ndarray | dict[str, np.ndarray], action_masks: np.ndarray | None
-    ) -> np.ndarray | None:
-        """The masks :meth:`predict` acts on: None unless ``use_masking``; the given ones, or
-        the observation's flags at ``mask_slice``."""
-        if not self.use_masking:
-            return None
-        if action_masks is not None or self.mask_slice is None:
-            return action_masks
-        start, stop = self.mask_slice
-        return np.asarray(observation)[..., start:stop] > 0.5
+        return epsilon_greedy(self.policy, self.action_space, observation, state, episode_start,
+                              masks, self.exploration_rate, self.exploration_per_env)
 
     def _store_transition(
         self,
@@ -389,11 +358,11 @@ class MD3QN(DQN):
         n_envs: int = 1,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Warm-up: uniform among valid actions; afterwards :meth:`predict` with the env masks."""
+        assert self.env is not None, "MD3QN acts in its env"
         masks = get_action_masks(self.env) if self.use_masking else None
         self._update_exploration_rate(before_acting=True)
         if self.num_timesteps < learning_starts:
-            rows = [None if masks is None else masks[i] for i in range(n_envs)]
-            action = np.array([sample_valid_action(self.action_space, row) for row in rows])
+            action = warmup_actions(self.action_space, masks, n_envs)
         else:
             assert self._last_obs is not None, "self._last_obs was not set"
             action, _ = self.predict(self._last_obs, deterministic=False, action_masks=masks)
@@ -414,8 +383,8 @@ class MD3QN(DQN):
         self.logger.record("rollout/exploration_rate", self.exploration_rate)
 
     def _update_exploration_rate(self, before_acting: bool = False) -> None:
-        """Epsilon's one rule: SB3's linear schedule, or ``max(eps_min, eps_start * rate **
-        count)`` with ``exploration_decay``.
+        """Epsilon's one rule: SB3's linear schedule, or with ``exploration_decay`` the
+        multiplicative decay (:func:`~tubeclimb.agents.acting.decayed_exploration_rate`).
 
         Applied after every env step (``_on_step``, as in SB3) and, ``before_acting``, for the
         decay only: SB3 counts an episode that ends only after ``_on_step``, and a ``learn``
@@ -427,8 +396,9 @@ class MD3QN(DQN):
                 self.exploration_rate = self.exploration_schedule(self._current_progress_remaining)
             return
         count = self.num_timesteps if self.exploration_decay_unit == "step" else self._episode_num
-        decayed = self.exploration_initial_eps * self.exploration_decay**count
-        self.exploration_rate = float(max(self.exploration_final_eps, decayed))
+        self.exploration_rate = decayed_exploration_rate(
+            self.exploration_initial_eps, self.exploration_final_eps, self.exploration_decay, count
+        )
 
     # --------------------------------------------------------------- training
     def next_state_values(
@@ -505,7 +475,7 @@ class MD3QN(DQN):
         leg = buffer.last_leg(self._n_updates % self.n_envs)
         return buffer.sample(batch_size, env=self._vec_normalize_env, leg=leg), leg
 
-    def learn(  # type: ignore[override]
+    def learn(
         self: SelfMD3QN,
         total_timesteps: int,
         callback: MaybeCallback = None,
@@ -526,8 +496,3 @@ class MD3QN(DQN):
             progress_bar=progress_bar,
         )
 
-
-def _batch_size(observation: np.ndarray | dict[str, np.ndarray]) -> int:
-    if isinstance(observation, dict):
-        return int(next(iter(observation.values())).shape[0])
-    return int(observation.shape[0])

@@ -20,7 +20,7 @@ extractors ``FlattenExtractor``, ``NatureCNN``, ``CombinedExtractor``) with thes
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import torch as th
@@ -124,7 +124,7 @@ class MaskedQNetwork(QNetwork):
         """``self(obs).gather(1, actions)`` (B, 1), the same floats without the (B, N) table."""
         return self.q_net.aggregate_at(self.raw(obs, legs), actions)
 
-    def _predict(  # type: ignore[override]
+    def _predict(
         self,
         observation: PyTorchObs,
         deterministic: bool = True,
@@ -202,7 +202,7 @@ class MD3QNPolicy(DQNPolicy):
         net_args = self._update_features_extractor(self.net_args, features_extractor=None)
         return MaskedQNetwork(**net_args).to(self.device)
 
-    def _predict(  # type: ignore[override]
+    def _predict(
         self,
         obs: PyTorchObs,
         deterministic: bool = True,
@@ -210,7 +210,7 @@ class MD3QNPolicy(DQNPolicy):
     ) -> th.Tensor:
         return self.q_net._predict(obs, deterministic=deterministic, action_masks=action_masks)
 
-    def predict(  # type: ignore[override]
+    def predict(
         self,
         observation: np.ndarray | dict[str, np.ndarray],
         state: tuple[np.ndarray, ...] | None = None,
@@ -225,7 +225,8 @@ class MD3QNPolicy(DQNPolicy):
             actions = self._predict(
                 obs_tensor, deterministic=deterministic, action_masks=action_masks
             )
-        actions_np = actions.cpu().numpy().reshape((-1, *self.action_space.shape))
+        shape = cast(tuple[int, ...], self.action_space.shape)  # set for every Box/Discrete
+        actions_np = actions.cpu().numpy().reshape((-1, *shape))
         if not vectorized_env:
             actions_np = actions_np.squeeze(axis=0)
         return actions_np, state
@@ -264,19 +265,6 @@ class MD3QNCnnPolicy(MD3QNPolicy, CnnPolicy):
 class MD3QNMultiInputPolicy(MD3QNPolicy, MultiInputPolicy):
     """SB3's DQN ``MultiInputPolicy`` (``Dict`` observations, ``CombinedExtractor``) with
     MD3QN's networks (no per-leg networks: they need a flat observation)."""
-
-
-def carries_swing_onehot(observation_space: spaces.Space, swing_slice: tuple[int, int]) -> bool:
-    """Whether the observation can hold the swing one-hot at ``swing_slice``: a flat ``Box``
-    with 4 entries there, each bounded to [0, 1] (TubeClimb's layout). What ``per_leg=None``
-    resolves to; an env whose [0, 1] entries there are something else needs ``per_leg=False``."""
-    start, stop = swing_slice
-    if not isinstance(observation_space, spaces.Box) or len(observation_space.shape) != 1:
-        return False
-    if stop - start != N_LEGS or start < 0 or stop > observation_space.shape[0]:
-        return False
-    low, high = observation_space.low[start:stop], observation_space.high[start:stop]
-    return bool(np.all(low >= 0.0) and np.all(high <= 1.0))
 
 
 def check_swing_slice(swing_slice: tuple[int, int], observation_space: spaces.Space) -> None:

@@ -188,6 +188,7 @@ def _plan_resume(path: Path, timesteps: int | None) -> _Plan:
     """Read and check everything a resume needs; nothing is written before training starts."""
     run = RunDir.open(path)
     agent_name, cfg, target, seed = run.settings()
+    run.check_inputs()
     if timesteps is not None:
         cfg = with_budget(cfg, timesteps)
     checkpoint = read_checkpoint(run.checkpoints)
@@ -233,7 +234,7 @@ def _keep_evaluations_up_to(path: Path, step: int) -> None:
     with np.load(path, allow_pickle=False) as data:
         keep = int(np.sum(data["timesteps"] <= step))
         arrays = {name: data[name][:keep] for name in data.files}
-    np.savez(path, **arrays)  # type: ignore[arg-type]
+    np.savez(path, **arrays)
 
 
 def _run(plan: _Plan, stops: StopRequests, progress_bar: bool, verbose: int) -> TrainResult:
