@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -110,7 +111,8 @@ def save_plan_png(plan: Plan, path: str | Path, size_in: float = 8.0, dpi: int =
     for k, name in enumerate(LEGS):
         held = np.unique(np.array([f.feet_xy[k] for f in shots]), axis=0)
         ax.scatter(
-            *held.T,
+            held[:, 0],
+            held[:, 1],
             s=30,
             color=LEG_COLOURS[k],
             marker=LEG_MARKERS[k],
@@ -161,7 +163,7 @@ def save_plan_png(plan: Plan, path: str | Path, size_in: float = 8.0, dpi: int =
     return out
 
 
-def _scene(plan_plate: TubePlate, robot: Robot, shot: Frame, trace: FloatArray):  # type: ignore[no-untyped-def]
+def _scene(plan_plate: TubePlate, robot: Robot, shot: Frame, trace: FloatArray) -> Any:
     from tubeclimb.env.render import Scene
 
     return Scene(
@@ -209,7 +211,8 @@ def save_plan_gif(plan: Plan, path: str | Path, fps: float = 3.0, size_px: int =
 
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    imageio.mimsave(out, top_view_images(plan, size_px), format="GIF", duration=1.0 / fps, loop=0)
+    frames: list[Any] = list(top_view_images(plan, size_px))
+    imageio.mimsave(out, frames, format="GIF", duration=1.0 / fps, loop=0)
     return out
 
 

@@ -39,7 +39,8 @@ def _pairs(items: list[tuple[int, str]], where: str, integers: bool) -> list[tup
         try:
             if len(cells) != 2:
                 raise ValueError
-            pair = tuple(int(c) if integers else float(c) for c in cells)
+            first, second = (int(c) if integers else float(c) for c in cells)
+            pair = (first, second)
         except ValueError:
             kind = "two integers (row, column)" if integers else "two numbers x,y (mm)"
             raise ConfigError(f"{where}{number}: expected {kind}, got {text!r}") from None

@@ -42,7 +42,9 @@ def load_run_policy(run_dir: Path) -> tuple[Policy, TaskConfig]:
         vec.close()
 
     def act(env: Any, obs: Any) -> int:
-        action, _ = model.predict(obs, deterministic=True, action_masks=env.action_masks())
+        # MD3QN and MaskablePPO both take MaskablePPO's action_masks keyword.
+        predict: Any = model.predict
+        action, _ = predict(obs, deterministic=True, action_masks=env.action_masks())
         return int(np.asarray(action).reshape(-1)[0])
 
     return act, task
