@@ -185,7 +185,7 @@ def test_a_config_with_a_rejected_flag_combination_is_a_config_error() -> None:
     from tubeclimb.config.base import ConfigError
     from tubeclimb.experiments.factory import build_model
 
-    cfg = load_agent_config("md3qn", ["per_leg=false"])  # the file keeps leg_batches: true
+    cfg = load_agent_config("md3qn", ["per_leg=false", "leg_batches=true"])
     with pytest.raises(ConfigError, match="leg_batches=True needs per_leg") as error:
         build_model(cfg, DummyVecEnv([ToyMaskedEnv]), seed=0)
     assert "\n" not in str(error.value)

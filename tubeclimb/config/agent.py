@@ -1,6 +1,15 @@
 """Schema of an agent config (``agents/*.yaml``) and its mapping to stable-baselines3 arguments.
 
-One file per agent variant, RL-Zoo style. The DQN family (``algo: md3qn``) uses Algorithm 2's
+One file per agent variant, RL-Zoo style. A file may extend a base config with ``base: NAME``
+(``agents/base/NAME.yaml``, or a path relative to the file): the base's keys come first, the
+file's own keys replace them, and a base may have a base of its own. The five DQN-family
+variants extend ``agents/base/dqn_family.yaml`` and name only their three flags, so the shared
+hyperparameters live in one place; :func:`resolve_agent_data` does the merge, and a run
+folder's ``config.yml`` records the merged, validated result (never the ``base:`` key). A base
+is not an agent: ``--agent`` rejects it, since the schema's flag defaults would run it as some
+variant under the base's name.
+
+The DQN family (``algo: md3qn``) uses Algorithm 2's
 hyperparameters under the paper's names; :meth:`DQNFamilyConfig.sb3_kwargs` is the one place
 where they become SB3 / :class:`tubeclimb.agents.MD3QN` arguments:
 
@@ -43,7 +52,7 @@ from pathlib import Path
 from typing import Annotated, Any, ClassVar, Literal
 
 import yaml
-from pydantic import Field, field_validator
+from pydantic import Field, field_validator, model_validator
 
 from tubeclimb.config.base import (
     PROJECT_ROOT,
@@ -56,6 +65,10 @@ from tubeclimb.config.base import (
 
 #: Folder of the agent YAML files.
 AGENTS_DIR = PROJECT_ROOT / "agents"
+#: Folder of the base configs that agent files extend (``base: NAME``); not agents themselves.
+BASES_DIR = AGENTS_DIR / "base"
+#: The key of an agent file that names its base config (removed by the merge).
+BASE_KEY = "base"
 
 # Upper bounds of the sizes that allocate memory up front: beyond them torch or numpy fail
 # with a traceback (or the machine swaps) before the first step, so they are config errors.
@@ -144,10 +157,10 @@ class DQNFamilyConfig(CommonAgentConfig):
     share_trunk: bool = Field(
         False, description="With per_leg: shared hidden layers, per-leg output layers."
     )
-    leg_batches: bool = Field(
-        True,
+    leg_batches: bool | None = Field(
+        None,
         description="With per_leg: each gradient step trains the leg that just moved, on a "
-        "batch of that leg's transitions (false: mixed batches).",
+        "batch of that leg's transitions (false: mixed batches). null: the value of per_leg.",
     )
     learning_rate: float = Field(gt=0.0, description="Adam learning rate (paper: lr).")
     batch_size: int = Field(gt=0, le=MAX_BATCH, description="Minibatch size (paper: bs).")
@@ -181,6 +194,18 @@ class DQNFamilyConfig(CommonAgentConfig):
     train_freq: int = Field(1, gt=0, description="Env steps between gradient updates.")
     gradient_steps: int = Field(1, gt=0, description="Gradient steps per update.")
     max_grad_norm: float = Field(10.0, gt=0.0, description="Gradient-norm clip.")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _leg_batches_follow_per_leg(cls, data: Any) -> Any:
+        """``leg_batches: null`` (the default) becomes the value of ``per_leg``, as MD3QN
+        resolves it: ``--set per_leg=false`` alone is then a consistent config (a fixed
+        ``true`` made it an error), and ``config.yml`` records the value training used."""
+        if isinstance(data, dict) and data.get("leg_batches") is None:
+            per_leg = data.get("per_leg", cls.model_fields["per_leg"].default)
+            if isinstance(per_leg, bool):  # anything else fails per_leg's own validation
+                data = {**data, "leg_batches": per_leg}
+        return data
 
     @property
     def uses_masking(self) -> bool:
@@ -263,8 +288,63 @@ _SCHEMAS: dict[str, type[DQNFamilyConfig] | type[MaskablePPOConfig]] = {
 
 
 def known_agents() -> list[str]:
-    """Names of the agent configs in ``agents/``."""
+    """Names of the agent configs in ``agents/`` (the bases in ``agents/base/`` are not)."""
     return sorted(p.stem for p in AGENTS_DIR.glob("*.yaml"))
+
+
+def known_bases() -> list[str]:
+    """Names of the base configs in ``agents/base/``."""
+    return sorted(p.stem for p in BASES_DIR.glob("*.yaml"))
+
+
+def base_path(name: str, child: Path) -> Path:
+    """The file a ``base: NAME`` in ``child`` names: ``agents/base/NAME.yaml`` for a bare
+    name, else a path relative to ``child``'s folder (one-line error when it is missing)."""
+    candidate = Path(name)
+    if candidate.suffix in (".yaml", ".yml") or len(candidate.parts) > 1:
+        path = candidate if candidate.is_absolute() else child.parent / candidate
+    else:
+        path = BASES_DIR / f"{name}.yaml"
+    if not path.is_file():
+        raise ConfigError(
+            f"{child}: {BASE_KEY}: {name!r} not found (no {path}; known bases: "
+            f"{', '.join(known_bases()) or 'none'})"
+        )
+    return path
+
+
+def resolve_agent_data(path: str | Path) -> dict[str, Any]:
+    """The mapping an agent file stands for: its base's keys (recursively), then its own.
+
+    The merge is shallow (every agent key holds a scalar or a list), so a file replaces a base
+    value whole. A ``base:`` cycle or a missing base is a one-line :class:`ConfigError` naming
+    the file that refers to it.
+    """
+    chain: list[Path] = []
+    file = Path(path)
+    layers: list[dict[str, Any]] = []
+    while True:
+        key = file.resolve()
+        if key in chain:
+            loop = " -> ".join(p.name for p in [*chain[chain.index(key):], key])
+            raise ConfigError(f"{file}: {BASE_KEY}: cycle of base configs ({loop})")
+        chain.append(key)
+        data = load_yaml(file)
+        if BASE_KEY not in data:
+            layers.append(data)
+            break
+        name = data.pop(BASE_KEY)
+        layers.append(data)
+        if not isinstance(name, str) or not name.strip():
+            raise ConfigError(
+                f"{file}: {BASE_KEY}: must name a base config (a file of {BASES_DIR} or a "
+                f"path), got {name!r}"
+            )
+        file = base_path(name.strip(), file)
+    merged: dict[str, Any] = {}
+    for layer in reversed(layers):
+        merged.update(layer)
+    return merged
 
 
 def agent_path(name_or_path: str | Path) -> Path:
@@ -313,7 +393,12 @@ def load_agent_config(
 ) -> AgentConfig:
     """Load ``agents/<name>.yaml`` (or a path) and apply ``--set`` overrides."""
     path = agent_path(name_or_path)
-    data = load_yaml(path)
+    if path.resolve().parent == BASES_DIR.resolve():
+        raise ConfigError(
+            f"{path}: a base config, not an agent (the variants that extend it are; known "
+            f"agents: {', '.join(known_agents())})"
+        )
+    data = resolve_agent_data(path)
     parsed = overrides if isinstance(overrides, dict) else parse_overrides(overrides)
     return apply_overrides(data, parsed, str(path))
 
