@@ -3,6 +3,8 @@
 ``tubeclimb train --agent md3qn --env square_patch --seed 0 [--timesteps T] [--set k=v ...]``
 ``tubeclimb train --resume runs/md3qn/square_patch_0 [--timesteps T]``
 ``tubeclimb evaluate runs/md3qn/square_patch_0 [--episodes N] [--model best|final|last]``
+``tubeclimb tune --agent maskable_ppo --env square_patch --trials N --timesteps T
+[--study-dir DIR] [--seed S] [--write-doc docs/tuning.md]`` (:mod:`tubeclimb.experiments.tune`)
 
 A mistake in the input (unknown agent or key, bad value, missing run folder, a damaged model
 or checkpoint, an environment the agent cannot use) prints one line to stderr and exits with
@@ -57,6 +59,21 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--episodes", type=int, help="number of fixed cases (default: all)")
     evaluate.add_argument("--model", default="best", choices=["best", "final", "last"])
     evaluate.add_argument("--env", help="evaluate on another task (same action count)")
+
+    tune = commands.add_parser("tune", help="resumable hyperparameter search (Optuna TPE)")
+    tune.add_argument("--agent", required=True, help="agents/<name>.yaml with a search space")
+    tune.add_argument("--env", default=DEFAULTS["env"], help="task (default: square_patch)")
+    tune.add_argument("--trials", type=int, required=True,
+                      help="finished trials wanted in the study (a rerun continues it)")
+    tune.add_argument("--timesteps", type=int, required=True, help="training budget per trial")
+    tune.add_argument("--study-dir", type=Path,
+                      help="study folder (default: $TUBECLIMB_RUNS/tune/<agent>_<env>)")
+    tune.add_argument("--seed", type=int, default=0, help="training seed of every trial (0)")
+    tune.add_argument("--sampler-seed", type=int, default=0, help="TPE sampler seed (0)")
+    tune.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                      help="a config value of every trial (the search space's come after)")
+    tune.add_argument("--write-doc", type=Path, metavar="MARKDOWN",
+                      help="also put the trials table into this document")
     return parser
 
 
@@ -66,6 +83,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "train":
             return _train(args)
+        if args.command == "tune":
+            return _tune(args)
         return _evaluate(args)
     except ConfigError as exc:
         print(f"tubeclimb: error: {_one_line(str(exc))}", file=sys.stderr)
@@ -126,6 +145,27 @@ def _evaluate(args: argparse.Namespace) -> int:
     print(format_table(result.summary, title))
     if result.saved_as is not None:
         print(f"saved {result.saved_as} and {result.saved_as.with_suffix('.csv').name}")
+    return 0
+
+
+def _tune(args: argparse.Namespace) -> int:
+    from tubeclimb.experiments.tune import (
+        best_trial,
+        default_study_dir,
+        trials_table,
+        tune,
+        write_doc_table,
+    )
+
+    study_dir = args.study_dir or default_study_dir(args.agent, args.env)
+    records = tune(args.agent, args.env, args.trials, args.timesteps, study_dir,
+                   seed=args.seed, sampler_seed=args.sampler_seed, overrides=args.set)
+    print(trials_table(records))
+    best = best_trial(records)
+    print(f"best: trial {best['number']}: {best['params']}; study folder: {study_dir}")
+    if args.write_doc is not None:
+        write_doc_table(args.write_doc, records)
+        print(f"wrote the trials table into {args.write_doc}")
     return 0
 
 
