@@ -123,6 +123,45 @@ def test_a_rerun_with_other_settings_is_a_one_line_error(root: Path, tmp_path: P
     assert not (study / JOURNAL_FILE).exists()
 
 
+def test_a_rerun_after_the_agent_file_changed_outside_the_space_is_an_error(
+    root: Path, tmp_path: Path
+) -> None:
+    """The trials take every key but the searched ones from the agent file: a study that
+    continued after it changed would compare trials of two configs."""
+    study = tmp_path / "study"
+    with pytest.raises(ConfigError, match="nothing"):  # stops before training: settings only
+        tune(
+            "maskable_ppo",
+            "tiny",
+            1,
+            BUDGET,
+            study,
+            space=small_space,
+            overrides=FAST,
+            log=_stop_at_first_trial,
+        )
+    saved = json.loads((study / "study.json").read_text("utf-8"))
+    assert saved["fixed_config"]["n_steps"] == 32 and "learning_rate" not in saved["fixed_config"]
+    with pytest.raises(ConfigError) as info:
+        tune(
+            "maskable_ppo",
+            "tiny",
+            1,
+            BUDGET,
+            study,
+            space=small_space,
+            overrides=[*FAST[:2], "n_epochs=2"],
+            log=lambda _: None,
+        )
+    message = str(info.value)
+    assert "\n" not in message and "fixed_config.n_epochs 1 -> 2" in message
+
+
+def _stop_at_first_trial(line: str) -> None:
+    if "running" in line:
+        raise ConfigError("nothing")
+
+
 def test_a_default_outside_the_space_is_a_one_line_error(root: Path, tmp_path: Path) -> None:
     def space(trial: Any) -> dict[str, Any]:
         return {"n_steps": trial.suggest_categorical("n_steps", [64, 128])}

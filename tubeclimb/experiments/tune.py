@@ -101,6 +101,8 @@ class StudySettings:
     sampler_seed: int
     #: ``--set`` values every trial shares (the space's values come after them).
     fixed: tuple[str, ...] = ()
+    #: The resolved agent config without the searched keys (checked when a study resumes).
+    fixed_config: dict[str, Any] | None = None
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -110,6 +112,7 @@ class StudySettings:
             "seed": self.seed,
             "sampler_seed": self.sampler_seed,
             "set": list(self.fixed),
+            "fixed_config": self.fixed_config,
         }
 
 
@@ -149,9 +152,8 @@ def tune(
     if trials <= 0:
         raise ConfigError(f"--trials {trials}: must be positive")
     check_seed(seed)
-    cfg = with_budget(
-        load_agent_config(agent, overrides), timesteps
-    )  # one-line errors before any file
+    # Every input is checked (one-line errors) before the study folder is written.
+    cfg = with_budget(load_agent_config(agent, overrides), timesteps)
     algo = cfg.algo
     if space is None:
         if algo not in SEARCH_SPACES:
@@ -161,8 +163,17 @@ def tune(
             )
         space = SEARCH_SPACES[algo]
     resolve_env(env)
+    defaults = _defaults_in_space(space, cfg, agent)
+    # What the trials take from the agent file: fixed for the study, like budget and seed.
+    fixed_config = cfg.model_dump(mode="json", exclude=set(defaults) | {"description"})
     settings = StudySettings(
-        agent_path(agent).stem, env, int(timesteps), seed, sampler_seed, tuple(overrides or ())
+        agent_path(agent).stem,
+        env,
+        int(timesteps),
+        seed,
+        sampler_seed,
+        tuple(overrides or ()),
+        fixed_config,
     )
     study_dir = Path(study_dir)
     _check_or_write_settings(study_dir, settings)
@@ -186,7 +197,6 @@ def tune(
         load_if_exists=True,
     )
     if name not in existing:
-        defaults = _defaults_in_space(space, cfg, agent)
         study.enqueue_trial(defaults, user_attrs={"origin": "agent file defaults"})
     _requeue_unfinished(study, storage, study_dir, say)
 
@@ -374,7 +384,9 @@ def _check_or_write_settings(study_dir: Path, settings: StudySettings) -> None:
         except (OSError, json.JSONDecodeError) as exc:
             raise ConfigError(f"{path}: not a study settings file ({exc})") from None
         wanted = settings.as_dict()
-        changed = [f"{k} {saved.get(k)!r} -> {v!r}" for k, v in wanted.items() if saved.get(k) != v]
+        if "fixed_config" not in saved:  # written before the study recorded it
+            wanted.pop("fixed_config")
+        changed = [_change(k, saved.get(k), v) for k, v in wanted.items() if saved.get(k) != v]
         if changed:
             raise ConfigError(
                 f"{path}: this study was made with other settings "
@@ -385,6 +397,14 @@ def _check_or_write_settings(study_dir: Path, settings: StudySettings) -> None:
         raise ConfigError(f"{study_dir}: has a study journal but no {STUDY_FILE}")
     study_dir.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(settings.as_dict(), indent=2) + "\n", encoding="utf-8")
+
+
+def _change(key: str, old: Any, new: Any) -> str:
+    """``key old -> new``; for two configs, only the keys that differ."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        keys = sorted(k for k in {*old, *new} if old.get(k) != new.get(k))
+        return "; ".join(f"{key}.{k} {old.get(k)!r} -> {new.get(k)!r}" for k in keys)
+    return f"{key} {old!r} -> {new!r}"
 
 
 def _finished(storage: Any, name: str) -> int:
