@@ -8,6 +8,8 @@
 ``tubeclimb plan --plate PLATE.yaml [--plugging MAP.csv] --path PATH [--policy RUN_DIR|greedy]
 --out PLAN.json [--png P] [--gif G]``: a validated plan of a straight path (exit 1 with one line
 naming the leg when the path cannot be followed; nothing is written then)
+``tubeclimb tune --agent maskable_ppo --env square_patch --trials N --timesteps T
+[--study-dir DIR] [--seed S] [--write-doc docs/tuning.md]`` (:mod:`tubeclimb.experiments.tune`)
 
 A mistake in the input (unknown agent or key, bad value, missing run folder, a damaged model
 or checkpoint, an environment the agent cannot use) prints one line to stderr and exits with
@@ -79,6 +81,20 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--out", required=True, type=Path, metavar="PLAN.json")
     plan.add_argument("--png", type=Path, help="also draw the plan on the plate (PNG)")
     plan.add_argument("--gif", type=Path, help="also write an animated top view (GIF)")
+    tune = commands.add_parser("tune", help="resumable hyperparameter search (Optuna TPE)")
+    tune.add_argument("--agent", required=True, help="agents/<name>.yaml with a search space")
+    tune.add_argument("--env", default=DEFAULTS["env"], help="task (default: square_patch)")
+    tune.add_argument("--trials", type=int, required=True,
+                      help="finished trials wanted in the study (a rerun continues it)")
+    tune.add_argument("--timesteps", type=int, required=True, help="training budget per trial")
+    tune.add_argument("--study-dir", type=Path,
+                      help="study folder (default: $TUBECLIMB_RUNS/tune/<agent>_<env>)")
+    tune.add_argument("--seed", type=int, default=0, help="training seed of every trial (0)")
+    tune.add_argument("--sampler-seed", type=int, default=0, help="TPE sampler seed (0)")
+    tune.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                      help="a config value of every trial (the search space's come after)")
+    tune.add_argument("--write-doc", type=Path, metavar="MARKDOWN",
+                      help="also put the trials table into this document")
     return parser
 
 
@@ -92,6 +108,8 @@ def main(argv: list[str] | None = None) -> int:
             return _validate(args)
         if args.command == "plan":
             return _plan(args)
+        if args.command == "tune":
+            return _tune(args)
         return _evaluate(args)
     except ConfigError as exc:
         print(f"tubeclimb: error: {_one_line(str(exc))}", file=sys.stderr)
@@ -166,6 +184,25 @@ def _plan(args: argparse.Namespace) -> int:
 
     return plan_command(args.plate, args.path, args.out, plugging=args.plugging,
                         policy=args.policy, png=args.png, gif=args.gif)
+def _tune(args: argparse.Namespace) -> int:
+    from tubeclimb.experiments.tune import (
+        best_trial,
+        default_study_dir,
+        trials_table,
+        tune,
+        write_doc_table,
+    )
+
+    study_dir = args.study_dir or default_study_dir(args.agent, args.env)
+    records = tune(args.agent, args.env, args.trials, args.timesteps, study_dir,
+                   seed=args.seed, sampler_seed=args.sampler_seed, overrides=args.set)
+    print(trials_table(records))
+    best = best_trial(records)
+    print(f"best: trial {best['number']}: {best['params']}; study folder: {study_dir}")
+    if args.write_doc is not None:
+        write_doc_table(args.write_doc, records)
+        print(f"wrote the trials table into {args.write_doc}")
+    return 0
 
 
 if __name__ == "__main__":
