@@ -144,6 +144,7 @@ def tune(
     records of all of them (a study already that large runs nothing). ``overrides``: ``--set``
     values of every trial (the default trial too), e.g. a shorter rollout on a small task."""
     import optuna
+    from optuna.storages.journal import JournalFileBackend
 
     from tubeclimb.experiments.envs import resolve_env
     from tubeclimb.experiments.train import check_seed, with_budget
@@ -180,7 +181,7 @@ def tune(
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     storage = optuna.storages.JournalStorage(
-        optuna.storages.journal.JournalFileBackend(str(study_dir / JOURNAL_FILE))
+        JournalFileBackend(str(study_dir / JOURNAL_FILE))
     )
     name = f"{settings.agent}_{Path(env).stem}"
     existing = optuna.study.get_all_study_names(storage)
