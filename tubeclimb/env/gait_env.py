@@ -46,6 +46,7 @@ from tubeclimb.env.reasons import Reason
 from tubeclimb.env.reward import RewardTerms, step_reward
 from tubeclimb.env.termination import OscillationMonitor
 from tubeclimb.env.world import World, build_world
+from tubeclimb.robot.headings import heading_entries
 
 #: The default task: the CPR1000-like square training patch.
 DEFAULT_TASK = PROJECT_ROOT / "envs" / "tasks" / "square_patch.yaml"
@@ -102,25 +103,19 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         self.world: World = build_world(task, base_dir)
         #: Names the task in one-line errors (the file, or ``task <name>``).
         self.task_source = source
-        self.oracle = self.world.oracle
+        #: The world of the task's own heading; ``self.world`` follows the current heading.
+        self.task_world: World = self.world
         self.lattice = self.world.plate.lattice
         self.pitch = float(self.lattice.pitch)
-        self.yaw = float(task.base_yaw_rad)
-        self.n_actions = self.oracle.n_actions
         x0, y0, x1, y1 = self.world.plate.bounds
         self._bound = float(np.hypot(x1 - x0, y1 - y0) / self.pitch + 30.0)
-        self.action_space = spaces.Discrete(self.n_actions)
-        self.observation_space = observation_space(self.n_actions, self._bound)
+        self._use_world(self.world)
         self._stable_margin = (
             task.stable_margin_mm if task.stable_margin_mm is not None
             else task.stability_threshold_mm
         )
         self._monitor = OscillationMonitor(task.termination)
-        # Constant per task: each leg's valid offsets (for d_max), each swing's support legs.
-        offsets_xy, valid = self.oracle.offsets_xy, self.oracle.leg_valid
-        self._leg_offsets = [np.ascontiguousarray(offsets_xy[valid[k]]) for k in range(4)]
         self._support_legs = [[leg for leg in range(4) if leg != k] for k in range(4)]
-        self._cos_yaw, self._sin_yaw = math.cos(self.yaw), math.sin(self.yaw)
         #: The step's numbers (:mod:`tubeclimb.env.compiled.step`), reused from step to step.
         self._numbers = np.empty(N_NUMBERS)
         self._table: LandingTable | None = None
@@ -129,6 +124,42 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         #: shared and frozen).
         self._eval: list[EpisodeSpec] | None = None
         self._plate: Any = self.world.plate
+
+    # ------------------------------------------------------------------ headings
+    def _use_world(self, world: World) -> None:
+        """Take the heading-dependent parts (oracle, action set, frame) from ``world``."""
+        self.world = world
+        self.oracle = world.oracle
+        self.yaw = float(world.task.base_yaw_rad)
+        self.n_actions = self.oracle.n_actions
+        self.action_space = spaces.Discrete(self.n_actions)
+        self.observation_space = observation_space(self.n_actions, self._bound)
+        # Constant per heading: each leg's valid offsets (for d_max).
+        offsets_xy, valid = self.oracle.offsets_xy, self.oracle.leg_valid
+        self._leg_offsets = [np.ascontiguousarray(offsets_xy[valid[k]]) for k in range(4)]
+        self._cos_yaw, self._sin_yaw = math.cos(self.yaw), math.sin(self.yaw)
+        #: The observation's heading entries (the yaw modulo the lattice symmetry).
+        self._heading_cs = heading_entries(self.lattice.kind, self.yaw)
+
+    def set_heading(self, yaw: float) -> None:
+        """Turn the gait state to base yaw ``yaw`` (rad), keeping base, feet, swing and goal.
+
+        Used after a turn in place (:mod:`tubeclimb.planners.turn_in_place`). At a symmetry
+        angle of the lattice the action count stays and action ``i`` is the same base-frame
+        move; at other headings the action set is that heading's own (``n_actions`` and the
+        spaces change, and a policy trained for another count cannot be used there).
+        """
+        yaw = float(yaw)
+        if yaw != self.yaw:
+            self._use_world(self.task_world.at_heading(yaw))
+            self._last_start = None
+            if self._table is not None:
+                self._table = self._evaluate()
+
+    @property
+    def heading(self) -> float:
+        """The base yaw of the current state, rad."""
+        return self.yaw
 
     # ------------------------------------------------------------------ public helpers
     def evaluation_episodes(self) -> list[EpisodeSpec]:
@@ -157,6 +188,7 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
             "swing": self._swing,
             "goal": self._goal.copy(),
             "plate": self._plate,
+            "yaw": self.yaw,
         }
 
     # ------------------------------------------------------------------ gymnasium API
@@ -166,6 +198,13 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         """Start an episode: drawn from the task, or ``options["episode"]`` / ``["eval_index"]``."""
         super().reset(seed=seed)
         options = options or {}
+        # The heading is part of the state: ``options["yaw"]`` starts at another base yaw
+        # (its own evaluation cases and draws), otherwise at the task's.
+        world = self.task_world.at_heading(float(options.get("yaw", self.task.base_yaw_rad)))
+        if world is not self.world:
+            self._use_world(world)
+            self._eval = None
+            self._last_start = None
         if "eval_index" in options:
             spec = self.evaluation_episodes()[int(options["eval_index"])]
             plate = self.world.plate_for(spec.plugging_seed)
@@ -200,6 +239,7 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
             "swing_leg": self._swing,
             "episode": spec.as_dict(),
             "distance_to_goal": norm,
+            "yaw": self.yaw,
         }
         return self._obs(), info
 
@@ -312,6 +352,7 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         obs = np.empty(self.observation_space.shape, dtype=np.float32)
         build_observation_nb(obs, self._base, self._cos_yaw, self._sin_yaw, self._goal,
                              self._feet_xy, self._swing, self._table.mask, self.pitch, self._bound)
+        obs[2], obs[3] = self._heading_cs  # yaw modulo the lattice symmetry: (1, 0) at yaw 0
         return obs
 
     def _invalid(self, a: int) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:

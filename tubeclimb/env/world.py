@@ -82,6 +82,17 @@ class World:
             self._plates[seed] = got
         return got
 
+    def at_heading(self, yaw: float) -> World:
+        """The world of the same task at base yaw ``yaw`` (rad), built once and cached.
+
+        Its workspace, oracle, checkers and sampler are those of the new heading; the plate is
+        the same plate.
+        """
+        if float(yaw) == float(self.task.base_yaw_rad):
+            return self
+        task = self.task.model_copy(update={"base_yaw_rad": float(yaw)})
+        return build_world(task, self.base_dir)
+
     def pybullet_checker(self) -> Any:
         """The PyBullet stance checker (DIRECT), created on first use."""
         return self._pybullet
@@ -111,14 +122,16 @@ def build_world(task: TaskConfig, base_dir: Path) -> World:
 def _cached_world(task_json: str, base_dir: str) -> World:
     from tubeclimb.planners.base_motion import BaseMotionPlanner
     from tubeclimb.robot import StanceChecker, load_robot
-    from tubeclimb.robot.workspace import compute_or_load_workspace
+    from tubeclimb.robot.headings import heading_workspace
 
     task = validate(TaskConfig, json.loads(task_json), f"task {task_json[:40]}")
     root = Path(base_dir)
     plate = _load_plate(task, root)
     robot = load_robot(robot_path(task, root))
     yaw = float(task.base_yaw_rad)
-    workspace = compute_or_load_workspace(robot, plate.lattice, yaws=(yaw,))
+    # Per heading; at a symmetry angle the integer-rotated action set of the residual yaw, so
+    # that action i means the same base-frame move at every symmetric heading (yaw 0: as is).
+    workspace = heading_workspace(robot, plate.lattice, yaw)
     checker = StanceChecker(robot, plate.keepouts)
     bm = task.base_motion
     planner = BaseMotionPlanner(

@@ -1,0 +1,446 @@
+"""Turning in place: the base rotates about its centre in small increments while the feet hold.
+
+A turn is a sequence of feasible stances, checked with the same rules as a gait step:
+
+- every pose of the rotation (each increment, ``increment`` rad apart) is a four-foot stance
+  that passes the stance checker (IK within the joint limits, no collisions, keep-outs);
+- when the next increment is not feasible, a foot is re-placed first, at the current yaw: the
+  new hole is free (not plugged, on the plate, not under another foot), the landing stance
+  passes the stance checker, and during the swing the base lies in the stable region of the
+  three supporting feet (:func:`tubeclimb.env.support.support_halfplanes`: triangle shrunk by
+  the stability threshold, within their bounding rectangle), as in the landing oracle's rule.
+
+The base position does not move during a turn; only its yaw. Of the candidate holes for the
+re-placed foot, the planner keeps the one that lets the rotation go farthest toward the target
+(then the one nearest the foot's nominal position at the target yaw), so each re-placement
+buys as many increments as it can. Everything is in the plate frame, mm and rad.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from tubeclimb.env.support import in_region, project_onto_region, support_halfplanes
+from tubeclimb.geometry import to_world
+from tubeclimb.robot.legs import LEGS
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+#: Default rotation increment, rad (2 deg: about 9 mm of toe travel at the reference foot).
+DEFAULT_INCREMENT = math.radians(2.0)
+
+
+@dataclass(frozen=True)
+class Rotate:
+    """Base rotation from ``yaws[0]`` to ``yaws[-1]`` (rad) about ``base`` (mm), feet fixed.
+
+    ``yaws`` (K,) every checked pose, increments included; ``q`` (K, 4, 2) joint angles, rad.
+    """
+
+    base: FloatArray
+    yaws: FloatArray
+    q: FloatArray
+
+    @property
+    def angle(self) -> float:
+        """Signed angle of this rotation, rad."""
+        return float(self.yaws[-1] - self.yaws[0])
+
+
+@dataclass(frozen=True)
+class Shift:
+    """Base translation at yaw ``yaw`` (rad) with the four feet holding, before a swing.
+
+    ``samples`` (K, 2) mm: every checked base position, both ends included, at most
+    ``trajectory_step`` apart (the base-motion rule of a gait step).
+    """
+
+    yaw: float
+    samples: FloatArray
+
+    @property
+    def start(self) -> FloatArray:
+        """The base before the shift, mm."""
+        return self.samples[0]
+
+    @property
+    def end(self) -> FloatArray:
+        """The base after the shift, mm."""
+        return self.samples[-1]
+
+
+@dataclass(frozen=True)
+class FootMove:
+    """Leg ``leg`` swings from hole ``from_ij`` to ``to_ij`` at base yaw ``yaw`` (rad).
+
+    ``support_margin``: signed distance (mm) of the base inside the support triangle of the
+    three other feet; ``q`` (4, 2) joint angles of the landing stance, rad.
+    """
+
+    leg: int
+    from_ij: IntArray
+    to_ij: IntArray
+    yaw: float
+    support_margin: float
+    q: FloatArray
+
+
+@dataclass(frozen=True)
+class TurnPlan:
+    """The result of :func:`plan_turn`: ``ok``, the events in order, the final stance.
+
+    When ``ok`` is false, ``reason`` says why (and the events are the part that worked).
+    """
+
+    ok: bool
+    reason: str
+    base: FloatArray
+    start_yaw: float
+    yaw: float
+    feet_ij: IntArray
+    events: list[Rotate | Shift | FootMove] = field(default_factory=list)
+    end_base: FloatArray | None = None  #: the base after the turn, mm
+
+    @property
+    def foot_moves(self) -> int:
+        """Number of foot re-placements in the turn."""
+        return sum(isinstance(e, FootMove) for e in self.events)
+
+    def poses(self) -> list[tuple[FloatArray, float, IntArray]]:
+        """Every checked four-foot stance in order: (base mm, yaw rad, feet ij (4, 2))."""
+        feet = self._start_feet()
+        base = np.asarray(self.base, float)
+        out: list[tuple[FloatArray, float, IntArray]] = []
+        for e in self.events:
+            if isinstance(e, FootMove):
+                feet = feet.copy()
+                feet[e.leg] = e.to_ij
+                out.append((base, e.yaw, feet))
+            elif isinstance(e, Shift):
+                out.extend((p, e.yaw, feet) for p in e.samples)
+                base = e.end
+            else:
+                base = e.base
+                out.extend((base, float(y), feet) for y in e.yaws)
+        return out
+
+    def swings(self) -> list[tuple[FloatArray, FootMove, IntArray]]:
+        """Each foot move with the base (mm) it swings under and the feet ij before it."""
+        feet = self._start_feet()
+        base = np.asarray(self.base, float)
+        out = []
+        for e in self.events:
+            if isinstance(e, FootMove):
+                out.append((base, e, feet.copy()))
+                feet = feet.copy()
+                feet[e.leg] = e.to_ij
+            elif isinstance(e, Shift):
+                base = e.end
+            else:
+                base = e.base
+        return out
+
+    def _start_feet(self) -> IntArray:
+        feet = self.feet_ij.copy()
+        for e in reversed(self.events):
+            if isinstance(e, FootMove):
+                feet[e.leg] = e.from_ij
+        return feet
+
+
+def support_margin(base: FloatArray, feet_xy: FloatArray) -> float:
+    """Signed distance (mm) of ``base`` inside the triangle ``feet_xy`` (3, 2); < 0 outside."""
+    tri = np.asarray(feet_xy, dtype=np.float64)
+    e0, e1 = tri[1] - tri[0], tri[2] - tri[0]
+    sign = 1.0 if e0[0] * e1[1] - e0[1] * e1[0] >= 0.0 else -1.0
+    out = math.inf
+    for a in range(3):
+        p, q = tri[a], tri[(a + 1) % 3]
+        ex, ey = q - p
+        length = math.hypot(ex, ey)
+        if length == 0.0:
+            return -math.inf
+        # Inward normal for a counter-clockwise triangle is (-ey, ex).
+        d = sign * ((base[0] - p[0]) * -ey + (base[1] - p[1]) * ex) / length
+        out = min(out, d)
+    return float(out)
+
+
+class TurnPlanner:
+    """Plans turns in place for one robot on one plate (see the module docstring).
+
+    ``checker``: the analytic stance checker (``check(base, yaw, feet) -> StanceReport``) with
+    the plate's keep-outs; ``threshold`` the stability threshold (mm); ``rect_margin`` the base
+    planner's rectangle margin (mm); ``increment`` the rotation step (rad); ``trajectory_step``
+    the spacing (mm) of the checked samples of a base shift.
+    """
+
+    def __init__(
+        self,
+        plate: Any,
+        robot: Any,
+        checker: Any,
+        *,
+        threshold: float = 5.0,
+        rect_margin: float = 0.0,
+        increment: float = DEFAULT_INCREMENT,
+        trajectory_step: float = 10.0,
+        max_foot_moves: int = 40,
+        slack_rad: float = 0.15,
+        lead: float = math.radians(12.0),
+    ) -> None:
+        if not increment > 0.0:
+            raise ValueError(f"increment must be > 0 rad, got {increment}")
+        self.plate = plate
+        self.robot = robot
+        self.checker = checker
+        self.threshold = float(threshold)
+        self.rect_margin = float(rect_margin)
+        self.increment = float(increment)
+        self.trajectory_step = float(trajectory_step)
+        #: Increments ahead at which a re-placed foot aims for its natural position.
+        self.lead = max(1, round(float(lead) / self.increment))
+        # The same checker with ``slack_rad`` more joint margin decides *when* to re-place a
+        # foot: before a joint reaches its limit, while the base can still shift for the swing.
+        # Every pose is still checked by ``checker`` itself.
+        from tubeclimb.robot.stance import StanceChecker
+
+        self.soft = StanceChecker(
+            robot,
+            plate.keepouts,
+            margin_mm=checker.margin_mm,
+            margin_rad=checker.margin_rad + float(slack_rad),
+        )
+        self.max_foot_moves = int(max_foot_moves)
+        self.lattice = plate.lattice
+        #: Per leg, the largest hip-to-toe distance (mm): the holes a leg can hold at all.
+        self.reach = np.asarray(robot.link1, float) + np.asarray(robot.link2, float)
+
+    # ----------------------------------------------------------------- checks
+    def stance_ok(
+        self, base: FloatArray, yaws: FloatArray, feet_xy: FloatArray
+    ) -> tuple[NDArray[np.bool_], FloatArray, NDArray[np.int8]]:
+        """The stance checker on the poses ``yaws`` (M,) with feet (4, 2): ok, q, codes."""
+        yaws = np.atleast_1d(np.asarray(yaws, dtype=np.float64))
+        rep = self.checker.check(np.broadcast_to(base, (len(yaws), 2)), yaws, feet_xy)
+        return rep.ok, rep.q, rep.codes
+
+    def swing_supported(self, base: FloatArray, yaw: float, feet_xy: FloatArray, leg: int) -> bool:
+        """The landing oracle's support rule: the base in the stable region of the others."""
+        support = np.delete(feet_xy, leg, axis=0)[None]
+        normals, offsets = support_halfplanes(support, yaw, self.rect_margin, self.threshold)
+        return bool(in_region(np.asarray(base, float)[None, None], normals, offsets)[0, 0])
+
+    # ----------------------------------------------------------------- planning
+    def plan(self, base: FloatArray, yaw: float, feet_ij: IntArray, target_yaw: float) -> TurnPlan:
+        """Turn from ``yaw`` to ``target_yaw`` (rad; the shorter way) about ``base`` (mm)."""
+        centre = np.asarray(base, dtype=np.float64).copy()
+        here = centre.copy()
+        feet = np.array(feet_ij, dtype=np.int64).reshape(4, 2)
+        total = math.remainder(float(target_yaw) - float(yaw), 2.0 * math.pi)
+        n = max(1, math.ceil(abs(total) / self.increment - 1e-9))
+        # Every pose of the turn, start included: yaw + total * t for t = 0, 1/n, ..., 1.
+        path = float(yaw) + total * np.arange(n + 1) / n
+        events: list[Rotate | Shift | FootMove] = []
+
+        def result(ok: bool, reason: str, at: int) -> TurnPlan:
+            return TurnPlan(
+                ok,
+                reason,
+                centre,
+                float(yaw),
+                float(path[at]),
+                feet.copy(),
+                events,
+                end_base=here.copy(),
+            )
+
+        feet_xy = self.lattice.to_xy(feet)
+        ok, q, codes = self.stance_ok(here, path[:1], feet_xy)
+        if not ok[0]:
+            return result(False, f"start stance infeasible ({_codes_text(codes[0])})", 0)
+        i = 0  # index into path of the current pose
+        moves = 0
+        while i < n:
+            ok, q, codes = self.stance_ok(here, path[i + 1 :], feet_xy)
+            soft = self.soft.check(np.broadcast_to(here, (n - i, 2)), path[i + 1 :], feet_xy)
+            run = _run(ok)
+            soft_run = _run(soft.ok & ok)
+            if soft_run > 0 or (run > 0 and moves >= self.max_foot_moves):
+                run = soft_run or run
+            elif run > 0:
+                # A joint nears its limit: re-place a foot now if one helps, else go on.
+                failing = [k for k in range(4) if soft.codes[0, k] != 0]
+                found = self._replace_foot(centre, here, path, i, feet, failing, soft=True)
+                if found is not None:
+                    here = self._apply(found, events, feet, here)
+                    feet_xy = self.lattice.to_xy(feet)
+                    moves += 1
+                    continue
+                run = 1  # one increment, then look for a re-placement again
+            if run > 0:
+                q0 = self.stance_ok(here, path[i : i + 1], feet_xy)[1]
+                events.append(
+                    Rotate(here.copy(), path[i : i + run + 1].copy(), np.concatenate([q0, q[:run]]))
+                )
+                i += run
+                continue
+            if moves >= self.max_foot_moves:
+                return result(False, f"more than {self.max_foot_moves} foot moves needed", i)
+            failing = [k for k in range(4) if codes[0, k] != 0]
+            found = self._replace_foot(centre, here, path, i, feet, failing)
+            if found is None:
+                names = ", ".join(LEGS[k] for k in failing)
+                return result(
+                    False,
+                    (
+                        f"at yaw {math.degrees(path[i]):.1f} deg no foot re-placement lets the "
+                        f"base turn further ({_codes_text(codes[0])}; no free, landable and "
+                        f"supported hole for {names} or another leg)"
+                    ),
+                    i,
+                )
+            here = self._apply(found, events, feet, here)
+            feet_xy = self.lattice.to_xy(feet)
+            moves += 1
+        return result(True, f"turned {math.degrees(total):+.1f} deg with {moves} foot moves", n)
+
+    @staticmethod
+    def _apply(
+        found: tuple[Shift | None, FootMove],
+        events: list[Rotate | Shift | FootMove],
+        feet: IntArray,
+        here: FloatArray,
+    ) -> FloatArray:
+        """Append a (shift, foot move) pair to ``events``, update ``feet``; the new base."""
+        shift, move = found
+        if shift is not None:
+            events.append(shift)
+            here = shift.end.copy()
+        events.append(move)
+        feet[move.leg] = move.to_ij
+        return here
+
+    def shift_for_swing(
+        self, centre: FloatArray, here: FloatArray, yaw: float, feet_xy: FloatArray, leg: int
+    ) -> tuple[FloatArray, Shift | None] | None:
+        """The base for swinging ``leg``: ``here`` if supported, else a checked shift toward
+        the stable region's point nearest ``centre``; None when neither works."""
+        if self.swing_supported(here, yaw, feet_xy, leg):
+            return here, None
+        support = np.delete(feet_xy, leg, axis=0)[None]
+        normals, offsets = support_halfplanes(support, yaw, self.rect_margin, self.threshold)
+        point, ok = project_onto_region(centre, normals, offsets)
+        if not ok[0]:
+            return None
+        to = point[0]
+        k = max(1, math.ceil(float(np.hypot(*(to - here))) / self.trajectory_step))
+        samples = here + (to - here) * (np.arange(k + 1) / k)[:, None]
+        rep = self.checker.check(samples, np.full(k + 1, yaw), feet_xy)
+        if not rep.ok.all():
+            return None
+        return to, Shift(float(yaw), samples)
+
+    def _replace_foot(
+        self,
+        centre: FloatArray,
+        here: FloatArray,
+        path: FloatArray,
+        i: int,
+        feet: IntArray,
+        legs: list[int],
+        soft: bool = False,
+    ) -> tuple[Shift | None, FootMove] | None:
+        """The best re-placement of one of ``legs`` at pose ``i`` (see the module docstring)."""
+        yaw = float(path[i])
+        feet_xy = self.lattice.to_xy(feet)
+        ahead = path[i + 1 :]
+        taken = {tuple(f) for f in feet.tolist()}
+        best: tuple[tuple[float, float], Shift | None, FootMove] | None = None
+        # Failing legs first; any other leg only when none of them can move.
+        for group in (legs, [k for k in range(4) if k not in legs]):
+            for leg in group:
+                got = self.shift_for_swing(centre, here, yaw, feet_xy, leg)
+                if got is None:
+                    continue
+                swing_base, shift = got
+                # Where the leg would stand naturally half-way through its next run.
+                lead = float(path[min(i + self.lead, len(path) - 1)])
+                target_nominal = to_world(self.robot.nominal_feet[leg], swing_base, lead)
+                hip = to_world(self.robot.hips[leg], swing_base, yaw)
+                holes = self.plate.holes_within(hip, self.reach[leg], free_only=True)
+                m = len(ahead)
+                bases = np.broadcast_to(swing_base, (m, 2))
+                for hole in np.asarray(holes, dtype=np.int64).reshape(-1, 2):
+                    if tuple(hole.tolist()) in taken:
+                        continue
+                    trial = feet_xy.copy()
+                    trial[leg] = self.lattice.to_xy(hole)
+                    ok, q, _ = self.stance_ok(swing_base, np.array([yaw]), trial)
+                    if not ok[0]:
+                        continue
+                    # The leg's own room ahead (with the slack), capped: beyond the cap, the
+                    # hole nearest the natural foot position is the better one.
+                    own = (
+                        self.soft.legs_ok(bases, ahead, trial, (leg,))
+                        if soft
+                        else self.checker.legs_ok(bases, ahead, trial, (leg,))
+                    )
+                    own_run = min(_run(own), 2 * self.lead)
+                    if own_run == 0:
+                        continue
+                    gain = _run(self.stance_ok(swing_base, ahead, trial)[0])
+                    dist = float(np.hypot(*(trial[leg] - target_nominal)))
+                    score = (float(own_run), float(gain > 0), -dist)
+                    if best is None or score > best[0]:
+                        margin = support_margin(swing_base, np.delete(feet_xy, leg, axis=0))
+                        best = (
+                            score,
+                            shift,
+                            FootMove(leg, feet[leg].copy(), hole.copy(), yaw, margin, q[0]),
+                        )
+            if best is not None:
+                return best[1], best[2]
+        return None
+
+
+def _run(ok: NDArray[np.bool_]) -> int:
+    """Length of the leading run of True in ``ok``."""
+    return int(np.argmin(ok)) if not ok.all() else len(ok)
+
+
+def _codes_text(codes: NDArray[np.int8]) -> str:
+    from tubeclimb.robot.stance import Failure
+
+    bad = [f"{LEGS[k]} {Failure(int(c)).name.lower()}" for k, c in enumerate(codes) if c != 0]
+    return ", ".join(bad) if bad else "ok"
+
+
+def plan_turn(
+    world_or_plate: Any,
+    base: FloatArray,
+    yaw: float,
+    feet_ij: IntArray,
+    target_yaw: float,
+    **options: Any,
+) -> TurnPlan:
+    """Plan a turn in place from a :class:`~tubeclimb.env.world.World` (its plate, robot,
+    checker, stability threshold and base-planner margin), or from ``(plate, robot=...,
+    checker=...)`` given in ``options``. See :class:`TurnPlanner`."""
+    if hasattr(world_or_plate, "oracle"):
+        w = world_or_plate
+        options.setdefault("threshold", w.task.stability_threshold_mm)
+        options.setdefault("rect_margin", float(getattr(w.planner, "margin", 0.0)))
+        options.setdefault("trajectory_step", float(w.planner.trajectory_step))
+        planner = TurnPlanner(w.plate, w.robot, w.checker, **options)
+    else:
+        robot = options.pop("robot")
+        checker = options.pop("checker")
+        planner = TurnPlanner(world_or_plate, robot, checker, **options)
+    return planner.plan(base, yaw, feet_ij, target_yaw)
