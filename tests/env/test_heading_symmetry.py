@@ -112,3 +112,31 @@ def test_set_heading_other_angle(square_task) -> None:
     assert np.array_equal(env.state["base"], base)
     obs, _ = env.reset(seed=0)  # a reset returns to the task's heading
     assert env.heading == 0.0 and env.n_actions == n0 and obs[2] == 1.0
+
+
+def test_sixty_degrees_on_triangular_pitch() -> None:
+    """Triangular pitch, 60 deg about a central hole on a patch big enough that every hole
+    within reach exists in both scenes: the same masks, action i meaning the turned offset."""
+    task, _ = load_task(DEFAULT_TASK.parent / "triangular_patch.yaml")
+    outline = task.plate.outline.model_copy(update={"rows": 80, "columns": 80})
+    plate = task.plate.model_copy(update={"outline": outline})
+    sg = task.start_goal.model_copy(update={"start_region": (900.0, 750.0, 1100.0, 950.0)})
+    task = task.model_copy(update={"plate": plate, "start_goal": sg, "name": "tri80"})
+    env0, env1 = TubeClimbEnv(task), TubeClimbEnv(task)
+    lat = env0.lattice
+    m = rotation_matrix_ij("triangular", 1)
+    r = rot(math.pi / 3)
+    for seed in range(6):
+        env0.reset(seed=seed)
+        st = env0.state
+        c_ij = np.rint(lat.to_frac(st["base"])).astype(np.int64)
+        c = lat.to_xy(c_ij)
+        turned = EpisodeSpec(
+            (st["base"] - c) @ r.T + c,
+            (st["feet_ij"] - c_ij) @ m.T + c_ij,
+            (st["goal"] - c) @ r.T + c,
+        )
+        obs1, _ = env1.reset(options={"episode": turned, "yaw": math.pi / 3})
+        obs0 = env0._obs()
+        assert np.array_equal(env0.action_masks(), env1.action_masks())
+        np.testing.assert_allclose(obs1, obs0, atol=1e-4)
