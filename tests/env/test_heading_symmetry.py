@@ -140,3 +140,20 @@ def test_sixty_degrees_on_triangular_pitch() -> None:
         obs0 = env0._obs()
         assert np.array_equal(env0.action_masks(), env1.action_masks())
         np.testing.assert_allclose(obs1, obs0, atol=1e-4)
+
+
+def test_state_after_a_turn(square_task) -> None:
+    """A planned turn of 90 deg, applied to the state: the masks are those of the new heading
+    and the stance is the turn's end."""
+    from tubeclimb.planners.turn_in_place import plan_turn
+
+    env = TubeClimbEnv(square_task)
+    env.reset(seed=1)
+    st = env.state
+    plan = plan_turn(env.world, st["base"], 0.0, st["feet_ij"], math.pi / 2)
+    assert plan.ok, plan.reason
+    obs = env.set_heading(plan.yaw, plan.end_base, plan.feet_ij)
+    assert obs is not None and obs[2] == 1.0 and obs[3] == 0.0
+    assert env.heading == plan.yaw and np.array_equal(env.state["feet_ij"], plan.feet_ij)
+    want = env.world.oracle.evaluate(env.world.plate, plan.end_base, plan.feet_ij, 0, st["goal"])
+    assert np.array_equal(env.action_masks(), want.action_mask())

@@ -141,20 +141,34 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         #: The observation's heading entries (the yaw modulo the lattice symmetry).
         self._heading_cs = heading_entries(self.lattice.kind, self.yaw)
 
-    def set_heading(self, yaw: float) -> None:
-        """Turn the gait state to base yaw ``yaw`` (rad), keeping base, feet, swing and goal.
+    def set_heading(
+        self,
+        yaw: float,
+        base: NDArray[np.float64] | None = None,
+        feet_ij: NDArray[np.int64] | None = None,
+    ) -> NDArray[np.float32] | None:
+        """Turn the gait state to base yaw ``yaw`` (rad); returns the new observation.
 
-        Used after a turn in place (:mod:`tubeclimb.planners.turn_in_place`). At a symmetry
-        angle of the lattice the action count stays and action ``i`` is the same base-frame
-        move; at other headings the action set is that heading's own (``n_actions`` and the
-        spaces change, and a policy trained for another count cannot be used there).
+        Used after a turn in place (:mod:`tubeclimb.planners.turn_in_place`): ``base`` (mm) and
+        ``feet_ij`` are the stance the turn ended in (default: unchanged); the swing leg and the
+        goal stay. At a symmetry angle of the lattice the action count stays and action ``i``
+        is the same base-frame move; at other headings the action set is that heading's own
+        (``n_actions`` and the spaces change: a policy trained for another count cannot be
+        used there). Metrics are distances, the same at every heading.
         """
         yaw = float(yaw)
         if yaw != self.yaw:
             self._use_world(self.task_world.at_heading(yaw))
             self._last_start = None
-            if self._table is not None:
-                self._table = self._evaluate()
+        if base is not None:
+            self._base = np.array(base, dtype=np.float64)
+        if feet_ij is not None:
+            self._feet = np.array(feet_ij, dtype=np.int64).reshape(4, 2)
+            self._feet_xy = self.lattice.to_xy(self._feet)
+        if self._table is None:
+            return None
+        self._table = self._evaluate()
+        return self._obs()
 
     @property
     def heading(self) -> float:

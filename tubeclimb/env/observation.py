@@ -2,7 +2,7 @@
 
 Index      Content                                                   Unit
 0:2        goal relative to the base, base frame                     mm / pitch
-2:4        cos(yaw), sin(yaw) of the base                            -
+2:4        cos(r), sin(r): the base yaw modulo the lattice symmetry  -
 4:12       feet lf, rf, rb, lb relative to the base, base frame      mm / pitch (x, y per leg)
 12:16      one-hot of the swing leg (lf, rf, rb, lb)                 -
 16:16+N    landability flags of the N foot-points of the swing leg   0 / 1
@@ -10,6 +10,12 @@ Index      Content                                                   Unit
 The swing one-hot sits at the fixed :data:`SWING_ONEHOT` so per-leg Q-networks can route on it
 without knowing N; the flags are always the tail, :data:`MASK_SLICE`. Distances are divided by
 the pitch so the same network sizes suit every plate.
+
+Everything is in the base frame, and of the yaw only its residual ``r`` (``yaw = k * step + r``,
+:func:`tubeclimb.robot.headings.split_heading`) is shown: at every heading that is a symmetry of
+the lattice the entries are (1, 0), as at yaw 0, so one policy serves all those headings (its
+action ``i`` is yaw 0's offset ``i`` turned with the base). The compiled writer puts the yaw's
+own cos and sin there; the environment then writes the residual's.
 
 The environment writes the vector in compiled code
 (:func:`tubeclimb.env.compiled.step.build_observation_nb`); its plain-Python definition is
