@@ -16,6 +16,7 @@ references.
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable
 from dataclasses import InitVar, dataclass, field
 from functools import cached_property, lru_cache
@@ -88,9 +89,12 @@ class World:
         Its workspace, oracle, checkers and sampler are those of the new heading; the plate is
         the same plate.
         """
-        if float(yaw) == float(self.task.base_yaw_rad):
+        yaw = float(yaw)
+        if abs(yaw) > 2 * math.pi:  # after several turns: the task's range is [-2 pi, 2 pi]
+            yaw = math.remainder(yaw, 2 * math.pi)
+        if yaw == float(self.task.base_yaw_rad):
             return self
-        task = self.task.model_copy(update={"base_yaw_rad": float(yaw)})
+        task = self.task.model_copy(update={"base_yaw_rad": yaw})
         return build_world(task, self.base_dir)
 
     def pybullet_checker(self) -> Any:
