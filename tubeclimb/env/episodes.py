@@ -156,9 +156,15 @@ class EpisodeSampler:
         return np.array([rng.uniform(x0, x1), rng.uniform(y0, y1)])
 
     def sample(
-        self, rng: np.random.Generator, accept: Callable[[EpisodeSpec, Any], bool] | None = None
+        self,
+        rng: np.random.Generator,
+        accept: Callable[[EpisodeSpec, Any], bool] | None = None,
+        source: str | None = None,
     ) -> tuple[EpisodeSpec, Any]:
         """One episode and its plate; raise :class:`ConfigError` if the task cannot produce one.
+
+        ``source`` names the task in that error (the environment's task file; default
+        ``task <name>``), as in :meth:`evaluation_episodes`.
 
         With random plugging, a plugging that leaves no start and goal in ``max_tries`` draws
         is redrawn (``plugging.max_redraws`` times at most): a heavily plugged plate sometimes
@@ -177,13 +183,14 @@ class EpisodeSampler:
                 return spec, plate
         if plug is not None:
             raise ConfigError(
-                f"{self.source}: plugging.fraction: {plug.fraction:g}: no valid start and goal "
+                f"{source or self.source}: plugging.fraction: {plug.fraction:g}: no valid start "
+                "and goal "
                 f"on {pluggings} random pluggings of {sg.max_tries} draws each (allowed: a "
                 "fraction that leaves room to stand, or a larger start_goal.start_region, "
                 "max_tries or plugging.max_redraws)"
             )
         raise ConfigError(
-            f"{self.source}: start_goal: no valid start and goal in {sg.max_tries} draws "
+            f"{source or self.source}: start_goal: no valid start and goal in {sg.max_tries} draws "
             "(start_region, distance_mm or direction_rad do not fit the plate)"
         )
 
@@ -217,7 +224,7 @@ class EpisodeSampler:
         ev = self.task.evaluation
         if ev.episodes is None:
             rng = np.random.default_rng(ev.seed)
-            return [self.sample(rng, accept)[0] for _ in range(ev.count)]
+            return [self.sample(rng, accept, source)[0] for _ in range(ev.count)]
         out = []
         for k, case in enumerate(ev.episodes):
             seed = case.plugging_seed if self.task.plugging is not None else None

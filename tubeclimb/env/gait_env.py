@@ -226,7 +226,8 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
             spec = options["episode"]
             plate = self.world.plate_for(spec.plugging_seed)
         else:
-            spec, plate = self.world.sampler.sample(self.np_random, self._start_ok)
+            spec, plate = self.world.sampler.sample(self.np_random, self._start_ok,
+                                                    self.task_source)
         self._plate = plate
         self._base = np.array(spec.start_base, dtype=np.float64)
         self._feet = np.array(spec.feet_ij, dtype=np.int64)
