@@ -42,6 +42,10 @@ class LatticeLike(Protocol):
         """Hole centres (mm, (..., 2)) of lattice coordinates ``ij`` (..., 2)."""
         ...
 
+    def ij_to_rowcol(self, ij: ArrayLike) -> NDArray[np.int64]:
+        """User-facing (row, column) addresses of lattice coordinates (..., 2)."""
+        ...
+
 
 class PlateLike(Protocol):
     """A tube plate as the environment reads it: its holes, plugging and keep-out zones."""

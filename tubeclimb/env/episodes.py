@@ -224,7 +224,7 @@ class EpisodeSampler:
         ev = self.task.evaluation
         if ev.episodes is None:
             rng = np.random.default_rng(ev.seed)
-            return [self.sample(rng, accept)[0] for _ in range(ev.count)]
+            return [self.sample(rng, accept, source)[0] for _ in range(ev.count)]
         out = []
         for k, case in enumerate(ev.episodes):
             seed = case.plugging_seed if self.task.plugging is not None else None

@@ -16,6 +16,7 @@ references.
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Callable
 from dataclasses import InitVar, dataclass, field
 from functools import cached_property, lru_cache
@@ -83,6 +84,20 @@ class World:
             self._plates[seed] = got
         return got
 
+    def at_heading(self, yaw: float) -> World:
+        """The world of the same task at base yaw ``yaw`` (rad), built once and cached.
+
+        Its workspace, oracle, checkers and sampler are those of the new heading; the plate is
+        the same plate.
+        """
+        yaw = float(yaw)
+        if abs(yaw) > 2 * math.pi:  # after several turns: the task's range is [-2 pi, 2 pi]
+            yaw = math.remainder(yaw, 2 * math.pi)
+        if yaw == float(self.task.base_yaw_rad):
+            return self
+        task = self.task.model_copy(update={"base_yaw_rad": yaw})
+        return build_world(task, self.base_dir)
+
     def pybullet_checker(self) -> Any:
         """The PyBullet stance checker (DIRECT), created on first use."""
         return self._pybullet
@@ -112,14 +127,16 @@ def build_world(task: TaskConfig, base_dir: Path) -> World:
 def _cached_world(task_json: str, base_dir: str) -> World:
     from tubeclimb.planners.base_motion import BaseMotionPlanner
     from tubeclimb.robot import StanceChecker, load_robot
-    from tubeclimb.robot.workspace import compute_or_load_workspace
+    from tubeclimb.robot.headings import heading_workspace
 
     task = validate(TaskConfig, json.loads(task_json), f"task {task_json[:40]}")
     root = Path(base_dir)
     plate = _load_plate(task, root)
     robot = load_robot(robot_path(task, root))
     yaw = float(task.base_yaw_rad)
-    workspace = compute_or_load_workspace(robot, plate.lattice, yaws=(yaw,))
+    # Per heading; at a symmetry angle the integer-rotated action set of the residual yaw, so
+    # that action i means the same base-frame move at every symmetric heading (yaw 0: as is).
+    workspace = heading_workspace(robot, plate.lattice, yaw)
     if workspace.offsets.shape[0] == 0:  # else Discrete(0) deep inside the environment
         raise ConfigError(
             f"task {task.name}: no candidate foot-point: the robot's workspace reaches no hole "
