@@ -21,8 +21,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from tubeclimb.config.task import robot_path
 from tubeclimb.config.plate import PatchOutlineConfig, PlateConfig
+from tubeclimb.config.task import robot_path
 from tubeclimb.env.gait_env import TubeClimbEnv
 from tubeclimb.robot.headings import rotation_matrix_ij
 from tubeclimb.robot.legs import LEGS
