@@ -5,8 +5,9 @@
   evaluation episodes, with ``eval/<metric>`` and the metrics saved in ``evaluations.npz``
   next to SB3's arrays; it can continue the arrays of an interrupted run.
 - :class:`CheckpointCallback`: the checkpoint (:mod:`tubeclimb.experiments.checkpoint`) every
-  ``checkpoint_freq`` steps, saved where model and replay buffer agree; it also honours stop
-  requests (:mod:`tubeclimb.experiments.stopping`) and stops training that diverges.
+  ``checkpoint_freq`` steps, saved at the next rollout boundary with what an exact resume
+  needs; it also honours stop requests (:mod:`tubeclimb.experiments.stopping`) and stops
+  training that diverges.
 
 Both scheduled callbacks count env steps from the start of the run, not of the process: a
 resumed run evaluates and saves at the same steps as one that was never interrupted.
@@ -28,6 +29,12 @@ from stable_baselines3.common.vec_env import VecEnv
 
 from tubeclimb.experiments.checkpoint import save_checkpoint
 from tubeclimb.experiments.metrics import METRICS, summarize
+from tubeclimb.experiments.rng_state import (
+    EpisodeRecorder,
+    ResumeState,
+    capture,
+    restore_generators,
+)
 from tubeclimb.experiments.stopping import (
     StopRequested,
     StopRequests,
@@ -148,27 +155,42 @@ class FixedCasesEvalCallback(MaskableEvalCallback):
 
 class CheckpointCallback(BaseCallback):
     """The checkpoint every ``save_freq`` callback calls (one per ``env.step``), saved where
-    the model and its replay buffer agree.
+    the whole run state is consistent, with what an exact resume needs
+    (:mod:`tubeclimb.experiments.rng_state`).
 
     SB3 calls ``on_step`` after counting step ``t`` but before storing its transition and
-    training on it. So the periodic save made there (the moment SB3's own checkpoint callback
-    saves) records the state after step ``t - n_envs``: model, step count, epsilon, episode
-    count, replay buffer and monitor logs as they were once that step was stored and trained
-    on. :attr:`consistent_step` is that step, which :meth:`save_now` records after an error cut
-    a step short. At the next ``on_rollout_start`` (the previous step stored and trained on),
-    a stop request (SIGINT, SIGTERM) saves and raises :class:`StopRequested`, and a non-finite
-    loss or parameter saves and raises :class:`TrainingDiverged`. An on-policy model keeps no
-    replay buffer: its state is consistent at any step.
+    training on it. A checkpoint due there is saved at the next ``on_rollout_start``: step
+    ``t`` (and every step of its rollout) stored and trained on, nothing of the next one done
+    yet; for an on-policy model, the rollout trained on. Its label is that real step. Its
+    state, the random generators' included, is then the one the next step starts from, and a
+    resume from it repeats the uninterrupted run exactly. At the due step MD3QN's pending
+    target updates are flushed, where the checkpoint's save always did it (the arithmetic of a
+    run stays what it was); the save itself flushes nothing.
+
+    Also at ``on_rollout_start``, a stop request (SIGINT, SIGTERM) saves and raises
+    :class:`StopRequested`, and a non-finite loss or parameter saves and raises
+    :class:`TrainingDiverged`. :meth:`save_now` outside those points (an error cut a step
+    short) records :attr:`consistent_step`, the last step whose transition is stored, in a
+    checkpoint marked not exact.
     """
 
-    def __init__(self, save_freq: int, folder: Path, run_path: Path, stops: StopRequests) -> None:
+    def __init__(self, save_freq: int, folder: Path, run_path: Path, stops: StopRequests,
+                 recorders: list[EpisodeRecorder] | None = None,
+                 restore: ResumeState | None = None) -> None:
+        """``recorders``: the training environments' (:func:`install_recorders`); ``restore``:
+        the state of the checkpoint being resumed, applied when training starts."""
         super().__init__()
         self.save_freq = save_freq
         self.folder = folder
         self.run_path = run_path
         self.stops = stops
+        self.recorders = recorders
+        self.restore = restore
         self.consistent_step: int | None = None
         self.saved_step: int | None = None
+        self.due = False
+        #: Whether a step was taken since the last rollout ended (its training not yet done).
+        self._mid_rollout = False
         #: Byte length of each monitor CSV once :attr:`consistent_step` was logged, and once
         #: the step being taken was.
         self._monitor_bytes: dict[str, int] = {}
@@ -182,6 +204,9 @@ class CheckpointCallback(BaseCallback):
     def _on_training_start(self) -> None:
         self._monitors = sorted(self.run_path.glob("*.monitor.csv"))
         self._mark_consistent()
+        if self.restore is not None:  # the last callback: nothing draws a number after this
+            restore_generators(self.model, self.restore)
+            self.restore = None
 
     def _sizes(self) -> dict[str, int]:
         return {path.name: path.stat().st_size for path in self._monitors}
@@ -191,6 +216,7 @@ class CheckpointCallback(BaseCallback):
         self._monitor_bytes = self._bytes_at_step = self._sizes()
 
     def _on_step(self) -> bool:
+        self._mid_rollout = True
         if self._off_policy:  # the previous step is stored; this one is not yet
             self.consistent_step = int(self.model.num_timesteps) - self.model.n_envs
             self._monitor_bytes = self._bytes_at_step
@@ -198,44 +224,53 @@ class CheckpointCallback(BaseCallback):
         else:
             self._mark_consistent()
         if self.n_calls % self.save_freq == 0:
-            self.save_now()
-        if not self._off_policy:
-            self._safe_point()
+            self.due = True
+            flush = getattr(self.model, "flush_targets", None)
+            if callable(flush):
+                flush()
         return True
 
     def _on_rollout_end(self) -> None:
+        self._mid_rollout = False
         if self._off_policy:  # every transition of the rollout is stored
             self._mark_consistent()
 
     def _on_rollout_start(self) -> None:
-        if self._off_policy:  # ... and trained on
-            self._safe_point()
-
-    def _safe_point(self) -> None:
+        # The previous rollout is stored and trained on: the state the next step starts from.
+        self._mark_consistent()
         reason = non_finite_reason(_last_loss(self.model), list(self.model.policy.parameters()))
-        if self.stops.requested or reason:
-            self.save_now()
+        if self.due or self.stops.requested or reason:
+            self.save_now(exact=not reason)
         if reason:
             raise TrainingDiverged(reason)
         if self.stops.signum is not None:
             raise StopRequested(self.stops.signum)
+        self._mid_rollout = True  # the next action is about to be drawn
 
-    def save_now(self) -> int:
+    def save_now(self, exact: bool | None = None) -> int:
         """Save the checkpoint of :attr:`consistent_step` (once per step); returns that step.
 
         The model's step count reads :attr:`consistent_step` while it is saved, so a step
-        counted but not yet stored is not in the checkpoint; the count is put back after."""
+        counted but not yet stored is not in the checkpoint; the count is put back after.
+        ``exact``: whether the run's state is the one its next step starts from; by default,
+        whether no step was taken since the last rollout ended (the end of ``learn``)."""
         model = self.model
         counted = int(model.num_timesteps)
         step = counted if self.consistent_step is None else min(counted, self.consistent_step)
         if step != self.saved_step:
+            if exact is None:
+                exact = not self._mid_rollout
+            exact = exact and step == counted
+            state = capture(model, self.recorders, exact)
             model.num_timesteps = step
             try:
                 with self.stops.saving_section():
-                    save_checkpoint(model, self.folder, self.run_path, self._monitor_bytes)
+                    save_checkpoint(model, self.folder, self.run_path, self._monitor_bytes,
+                                    state)
             finally:
                 model.num_timesteps = counted
             self.saved_step = step
+        self.due = False
         return step
 
 

@@ -13,6 +13,12 @@ never a mix (a model of step 2,000 with a buffer of step 999). Reading checks th
 listed is there with its hash, that the model and the buffer both say the manifest's step,
 and refuses with a one-line error otherwise. The manifest also keeps the byte length of every
 monitor CSV, so a resume can cut the episodes logged after the checkpoint.
+
+With a :class:`~tubeclimb.experiments.rng_state.ResumeState` the step folder also holds
+``resume_state.json`` + ``.npz`` (random generators, episode replays; see
+:mod:`tubeclimb.experiments.rng_state`), hashed like the rest. The model is then saved
+without flushing MD3QN's pending target updates, which that state records: a save changes no
+number of the run.
 """
 
 from __future__ import annotations
@@ -31,6 +37,7 @@ from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from tubeclimb.config.base import ConfigError
 from tubeclimb.experiments.buffer_io import read_buffer_meta, save_buffer
 from tubeclimb.experiments.model_io import read_model_data
+from tubeclimb.experiments.rng_state import STATE_JSON, ResumeState, save_state, unflushed
 
 MANIFEST = "manifest.json"
 MODEL_FILE = "model.zip"
@@ -57,23 +64,37 @@ class Checkpoint:
     def has_buffer(self) -> bool:
         return "replay_buffer.npz" in self.files
 
+    @property
+    def has_resume_state(self) -> bool:
+        return STATE_JSON in self.files
+
     def run_file(self, name: str) -> Path | None:
         """The checkpoint's copy of run file ``name`` (None when the run had none yet)."""
         return self.folder / name if name in self.files else None
 
 
 def save_checkpoint(
-    model: BaseAlgorithm, checkpoints: Path, run_path: Path, monitor_bytes: dict[str, int]
+    model: BaseAlgorithm,
+    checkpoints: Path,
+    run_path: Path,
+    monitor_bytes: dict[str, int],
+    state: ResumeState | None = None,
 ) -> Path:
     """Write the checkpoint of ``model`` at ``model.num_timesteps`` (see the module);
-    ``monitor_bytes``: the monitor CSVs' lengths at that step."""
+    ``monitor_bytes``: the monitor CSVs' lengths at that step; ``state``: what an exact resume
+    needs besides (saved with it, the model's target networks are saved unflushed)."""
     step = int(model.num_timesteps)
     checkpoints.mkdir(parents=True, exist_ok=True)
     name = f"step_{step:09d}"
     staging = checkpoints / f".{name}.tmp"
     shutil.rmtree(staging, ignore_errors=True)
     staging.mkdir()
-    model.save(staging / MODEL_FILE)
+    if state is None:
+        model.save(staging / MODEL_FILE)
+    else:
+        with unflushed(model):
+            model.save(staging / MODEL_FILE)
+        save_state(state, staging)
     if isinstance(model, OffPolicyAlgorithm) and model.replay_buffer is not None:
         save_buffer(model.replay_buffer, staging, step)
     for run_file in RUN_FILES:
@@ -89,6 +110,7 @@ def save_checkpoint(
         "folder": name,
         "num_timesteps": step,
         "episodes": int(getattr(model, "_episode_num", 0)),
+        "exact": bool(state is not None and state.exact),
         "files": files,
         "monitor_bytes": dict(monitor_bytes),
     }

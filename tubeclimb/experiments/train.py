@@ -11,7 +11,11 @@ checkpoint, verified as one unit (:mod:`tubeclimb.experiments.checkpoint`). When
 starts, the run files go back to the checkpoint's step: the evaluations and best model saved
 with it, the monitor CSVs cut to their length at that step; a new ``--timesteps`` is recorded
 in ``config.yml`` only then. Evaluation and checkpoint schedules count from the run's start, so
-a resumed run evaluates and saves at the same steps as an uninterrupted one.
+a resumed run evaluates and saves at the same steps as an uninterrupted one. A checkpoint
+saved between rollouts (all periodic and stop checkpoints) also restores the random
+generators and rebuilds the environments' episodes in progress
+(:mod:`tubeclimb.experiments.rng_state`): the resumed run is then the uninterrupted one, bit
+for bit (same weights, evaluations, best model and monitor rows).
 
 Stopping: Ctrl-C or SIGTERM saves a checkpoint at the next consistent point and exits (130 /
 143). A non-finite loss or parameter, or any error once training has started, saves a
@@ -55,6 +59,7 @@ from tubeclimb.experiments.envs import (
 )
 from tubeclimb.experiments.factory import build_model
 from tubeclimb.experiments.model_io import load_model_file
+from tubeclimb.experiments.rng_state import arm_environments, install_recorders, load_state
 from tubeclimb.experiments.run_dir import PreparedRun, RunDir, prepare_run_folder
 from tubeclimb.experiments.stopping import (
     StopRequested,
@@ -250,6 +255,7 @@ def _run(plan: _Plan, stops: StopRequests, progress_bar: bool, verbose: int) -> 
             target, cfg.n_envs, plan.seed, run.path, cfg.max_steps_per_episode, append=resuming
         )
         envs.append(train_env)
+        saver.recorders = install_recorders(train_env)
         _check_env(cfg, train_env, target)
         eval_env = make_eval_env(target)
         envs.append(eval_env)
@@ -268,6 +274,10 @@ def _run(plan: _Plan, stops: StopRequests, progress_bar: bool, verbose: int) -> 
                 plan.checkpoint.run_file("evaluations.npz"), plan.checkpoint.num_timesteps
             )
             saver.saved_step = plan.checkpoint.num_timesteps
+            if plan.checkpoint.has_resume_state:
+                state = load_state(plan.checkpoint.folder)
+                arm_environments(train_env, saver.recorders, state)
+                saver.restore = state  # the generators, once nothing else draws
         callbacks: list[BaseCallback] = [
             commit,
             HParamsCallback(_resolved_config(plan)),
@@ -299,7 +309,7 @@ def _run(plan: _Plan, stops: StopRequests, progress_bar: bool, verbose: int) -> 
         if not commit.committed:
             plan.prepared.abort()
             raise
-        saver.save_now()
+        saver.save_now(exact=False)
         raise TrainingInterrupted(run.path) from None
     except TrainingDiverged as exc:
         _log_error(run, exc)
@@ -309,7 +319,7 @@ def _run(plan: _Plan, stops: StopRequests, progress_bar: bool, verbose: int) -> 
             plan.prepared.abort()
             raise
         _log_error(run, exc)
-        step = saver.save_now()
+        step = saver.save_now(exact=False)
         raise TrainingFailed(run.path, step, _one_line(exc)) from None
     finally:
         for env in envs:

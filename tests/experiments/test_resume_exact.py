@@ -1,0 +1,130 @@
+"""Issue 8, item 2: a run killed (SIGKILL) or stopped (SIGTERM) and resumed ends with the same
+artefacts as one that was never interrupted, bit for bit: final and best weights, evaluation
+arrays, monitor rows (but their wall times) and replay buffer."""
+
+from __future__ import annotations
+
+import io
+import json
+import random
+import signal
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import torch as th
+from tiny_runs import cli_process, monitor_lengths, read_manifest, tiny_argv, wait_for
+
+from tubeclimb.cli import main
+from tubeclimb.experiments.rng_state import EpisodeRecorder, capture, load_state, save_state
+
+STEPS = 300
+
+
+def _tensors(model_zip: Path) -> dict[str, np.ndarray]:
+    with zipfile.ZipFile(model_zip) as archive:
+        state = th.load(io.BytesIO(archive.read("policy.pth")), weights_only=True)
+    return {name: tensor.numpy() for name, tensor in state.items()}
+
+
+def _arrays(npz: Path) -> dict[str, np.ndarray]:
+    with np.load(npz, allow_pickle=False) as data:
+        return {name: data[name] for name in data.files}
+
+
+def _monitor_rows(run: Path) -> list[list[str]]:
+    """The rows of ``0.monitor.csv`` without their wall time (column ``t``)."""
+    lines = (run / "0.monitor.csv").read_text().splitlines()
+    header = lines[1].split(",")
+    keep = [i for i, name in enumerate(header) if name != "t"]
+    return [[row.split(",")[i] for i in keep] for row in lines[1:]]
+
+
+def _assert_same_arrays(
+    left: dict[str, np.ndarray], right: dict[str, np.ndarray], what: str
+) -> None:
+    assert left.keys() == right.keys(), what
+    for name in left:
+        assert left[name].dtype == right[name].dtype, (what, name)
+        assert np.array_equal(left[name], right[name]), (what, name)
+
+
+def _assert_same_run(run: Path, whole: Path, how: str) -> None:
+    for model in ("final_model.zip", "best_model.zip"):
+        _assert_same_arrays(_tensors(run / model), _tensors(whole / model), f"{how}: {model}")
+    _assert_same_arrays(
+        _arrays(run / "evaluations.npz"),
+        _arrays(whole / "evaluations.npz"),
+        f"{how}: evaluations.npz",
+    )
+    assert _monitor_rows(run) == _monitor_rows(whole), how
+    done, ref = read_manifest(run), read_manifest(whole)
+    assert done["num_timesteps"] == ref["num_timesteps"] == STEPS
+    assert done["episodes"] == ref["episodes"]
+    _assert_same_arrays(
+        _arrays(run / "checkpoints" / done["folder"] / "replay_buffer.npz"),
+        _arrays(whole / "checkpoints" / ref["folder"] / "replay_buffer.npz"),
+        f"{how}: replay buffer",
+    )
+
+
+def test_killed_or_stopped_then_resumed_runs_match_an_uninterrupted_one_exactly(
+    tmp_path: Path, shared_cache: Path
+) -> None:
+    roots = {}
+    for name in ("whole", "kill", "term"):
+        roots[name] = tmp_path / name
+        roots[name].mkdir()
+        (roots[name] / "cache").symlink_to(shared_cache, target_is_directory=True)
+    argv = tiny_argv(0, STEPS)
+    # The two interrupted runs play in the background while the reference one trains.
+    kill = cli_process(argv, roots["kill"])
+    term = cli_process(argv, roots["term"])
+    whole = roots["whole"] / "md3qn" / "tiny_0"
+    proc = cli_process(argv, roots["whole"])
+    runs = {name: roots[name] / "md3qn" / "tiny_0" for name in ("kill", "term")}
+    extra = random.Random().randint(0, 6)  # the kill lands at any step after a checkpoint
+
+    def checkpointed(run: Path) -> bool:
+        return (run / "checkpoints" / "manifest.json").is_file()
+
+    wait_for(lambda: checkpointed(runs["term"]), term, 120)
+    term.send_signal(signal.SIGTERM)  # saved at the next step boundary
+    wait_for(lambda: checkpointed(runs["kill"]), kill, 120)
+    episodes = len(monitor_lengths(runs["kill"]))
+    wait_for(lambda: len(monitor_lengths(runs["kill"])) >= episodes + extra, kill, 60)
+    kill.kill()  # SIGKILL: no handler runs
+    kill.communicate()
+    _, err = term.communicate(timeout=60)
+    assert term.returncode == 128 + signal.SIGTERM, err
+    killed_at = read_manifest(runs["kill"])["num_timesteps"]
+    stopped_at = read_manifest(runs["term"])["num_timesteps"]
+    assert 100 <= killed_at < STEPS and 100 <= stopped_at < STEPS
+    assert read_manifest(runs["kill"])["exact"] and read_manifest(runs["term"])["exact"]
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    for name, run in runs.items():
+        assert main(["train", "--resume", str(run), "--no-progress"]) == 0, name
+        _assert_same_run(run, whole, f"{name} at {killed_at if name == 'kill' else stopped_at}")
+
+
+def test_the_resume_state_is_plain_json_and_arrays(tmp_path: Path, root: Path) -> None:
+    """The state holds no pickle: JSON and an npz that loads with ``allow_pickle=False``."""
+    from tubeclimb.config.agent import load_agent_config
+    from tubeclimb.experiments.envs import make_train_env, resolve_env
+    from tubeclimb.experiments.factory import build_model
+
+    cfg = load_agent_config("md3qn", ["replay_size=100", "learning_starts=10"])
+    env = make_train_env(resolve_env("tiny"), 1, 3, None)
+    recorders = [EpisodeRecorder(e) for e in env.envs]
+    env.envs = recorders  # type: ignore[assignment]
+    model = build_model(cfg, env, 3)
+    model.learn(30)
+    state = capture(model, recorders, exact=True)
+    save_state(state, tmp_path)
+    json.loads((tmp_path / "resume_state.json").read_text())
+    loaded = load_state(tmp_path)
+    assert loaded.exact and loaded.data == json.loads(json.dumps(state.data))
+    _assert_same_arrays(loaded.arrays, state.arrays, "state arrays")
+    assert len(loaded.data["envs"][0]["actions"]) == len(recorders[0].actions)
+    env.close()
