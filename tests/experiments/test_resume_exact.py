@@ -15,7 +15,6 @@ import numpy as np
 import torch as th
 from tiny_runs import cli_process, monitor_lengths, read_manifest, tiny_argv, wait_for
 
-from tubeclimb.cli import main
 from tubeclimb.experiments.rng_state import EpisodeRecorder, capture, load_state, save_state
 
 STEPS = 300
@@ -69,20 +68,18 @@ def _assert_same_run(run: Path, whole: Path, how: str) -> None:
 
 
 def test_killed_or_stopped_then_resumed_runs_match_an_uninterrupted_one_exactly(
-    tmp_path: Path, shared_cache: Path
+    tmp_path: Path, shared_cache: Path, trained: Path
 ) -> None:
+    """``trained`` (the session's 300-step run, seed 0) is the uninterrupted reference."""
     roots = {}
-    for name in ("whole", "kill", "term"):
+    for name in ("kill", "term"):
         roots[name] = tmp_path / name
         roots[name].mkdir()
         (roots[name] / "cache").symlink_to(shared_cache, target_is_directory=True)
     argv = tiny_argv(0, STEPS)
-    # The two interrupted runs play in the background while the reference one trains.
     kill = cli_process(argv, roots["kill"])
     term = cli_process(argv, roots["term"])
-    whole = roots["whole"] / "md3qn" / "tiny_0"
-    proc = cli_process(argv, roots["whole"])
-    runs = {name: roots[name] / "md3qn" / "tiny_0" for name in ("kill", "term")}
+    runs = {name: roots[name] / "md3qn" / "tiny_0" for name in roots}
     extra = random.Random().randint(0, 6)  # the kill lands at any step after a checkpoint
 
     def checkpointed(run: Path) -> bool:
@@ -97,15 +94,18 @@ def test_killed_or_stopped_then_resumed_runs_match_an_uninterrupted_one_exactly(
     kill.communicate()
     _, err = term.communicate(timeout=60)
     assert term.returncode == 128 + signal.SIGTERM, err
-    killed_at = read_manifest(runs["kill"])["num_timesteps"]
-    stopped_at = read_manifest(runs["term"])["num_timesteps"]
-    assert 100 <= killed_at < STEPS and 100 <= stopped_at < STEPS
-    assert read_manifest(runs["kill"])["exact"] and read_manifest(runs["term"])["exact"]
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 0, err
+    at = {name: read_manifest(run)["num_timesteps"] for name, run in runs.items()}
     for name, run in runs.items():
-        assert main(["train", "--resume", str(run), "--no-progress"]) == 0, name
-        _assert_same_run(run, whole, f"{name} at {killed_at if name == 'kill' else stopped_at}")
+        assert 100 <= at[name] < STEPS and read_manifest(run)["exact"], (name, at)
+    resumed = {
+        name: cli_process(["train", "--resume", str(run), "--no-progress"], roots[name])
+        for name, run in runs.items()
+    }
+    for name, proc in resumed.items():
+        _, err = proc.communicate(timeout=120)
+        assert proc.returncode == 0, (name, err)
+    for name, run in runs.items():
+        _assert_same_run(run, trained, f"{name} at step {at[name]}")
 
 
 def test_the_resume_state_is_plain_json_and_arrays(tmp_path: Path, root: Path) -> None:
