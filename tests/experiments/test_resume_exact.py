@@ -45,7 +45,8 @@ def _assert_same_arrays(
     assert left.keys() == right.keys(), what
     for name in left:
         assert left[name].dtype == right[name].dtype, (what, name)
-        assert np.array_equal(left[name], right[name]), (what, name)
+        nan = left[name].dtype.kind in "fc"  # metrics undefined in an evaluation are NaN
+        assert np.array_equal(left[name], right[name], equal_nan=nan), (what, name)
 
 
 def _assert_same_run(run: Path, whole: Path, how: str) -> None:
