@@ -6,16 +6,19 @@ from __future__ import annotations
 
 import io
 import json
+import os
 import random
 import signal
 import zipfile
 from pathlib import Path
 
 import numpy as np
+import pytest
 import torch as th
 from tiny_runs import cli_process, monitor_lengths, read_manifest, tiny_argv, wait_for
 
 from tubeclimb.experiments.rng_state import EpisodeRecorder, capture, load_state, save_state
+from tubeclimb.experiments.train import TrainingInterrupted, train
 
 STEPS = 300
 
@@ -129,3 +132,51 @@ def test_the_resume_state_is_plain_json_and_arrays(tmp_path: Path, root: Path) -
     _assert_same_arrays(loaded.arrays, state.arrays, "state arrays")
     assert len(loaded.data["envs"][0]["actions"]) == len(recorders[0].actions)
     env.close()
+
+
+def test_maskable_ppo_stopped_and_resumed_matches_an_uninterrupted_run(
+    root: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """On-policy: checkpoints (and the save of a stop) land between rollouts, after the
+    update; the resumed run is then the uninterrupted one."""
+    from tubeclimb.env import TubeClimbEnv
+
+    overrides = ["n_steps=64", "batch_size=32", "n_epochs=2", "eval_freq=128", "checkpoint_freq=64"]
+
+    def run(name: str) -> Path:
+        train(
+            "maskable_ppo",
+            "tiny",
+            seed=0,
+            timesteps=256,
+            overrides=overrides,
+            progress_bar=False,
+            runs_root=root / name,
+        )
+        return root / name / "maskable_ppo" / "tiny_0"
+
+    whole = run("whole")
+    original = TubeClimbEnv.step
+    calls = {"n": 0, "at": random.Random().randint(70, 180)}
+
+    def step_then_sigterm(self: TubeClimbEnv, action: int) -> object:
+        calls["n"] += 1
+        if calls["n"] == calls["at"]:
+            os.kill(os.getpid(), signal.SIGTERM)
+        return original(self, action)
+
+    monkeypatch.setattr(TubeClimbEnv, "step", step_then_sigterm)
+    with pytest.raises(TrainingInterrupted):
+        run("stopped")
+    monkeypatch.setattr(TubeClimbEnv, "step", original)
+    stopped = root / "stopped" / "maskable_ppo" / "tiny_0"
+    manifest = read_manifest(stopped)
+    assert manifest["exact"] and manifest["num_timesteps"] % 64 == 0, manifest
+    assert 0 < manifest["num_timesteps"] < 256
+    train("", "", resume=stopped, progress_bar=False)
+    for model in ("final_model.zip", "best_model.zip"):
+        _assert_same_arrays(_tensors(stopped / model), _tensors(whole / model), model)
+    _assert_same_arrays(
+        _arrays(stopped / "evaluations.npz"), _arrays(whole / "evaluations.npz"), "evaluations.npz"
+    )
+    assert _monitor_rows(stopped) == _monitor_rows(whole)
