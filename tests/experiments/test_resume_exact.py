@@ -180,3 +180,34 @@ def test_maskable_ppo_stopped_and_resumed_matches_an_uninterrupted_run(
         _arrays(stopped / "evaluations.npz"), _arrays(whole / "evaluations.npz"), "evaluations.npz"
     )
     assert _monitor_rows(stopped) == _monitor_rows(whole)
+
+
+def test_an_episode_in_progress_is_rebuilt_from_its_start_and_actions(root: Path) -> None:
+    """The recorder's state replays on a fresh env: same observation, same next steps."""
+    from tubeclimb.experiments.envs import resolve_env
+    from tubeclimb.experiments.rng_state import _from_json
+
+    target = resolve_env("tiny")
+    first = EpisodeRecorder(target.make())
+    first.reset(seed=5)
+    for _ in range(3):  # later episodes start from the generator, not from a seed
+        done = False
+        while not done:
+            _, _, terminated, truncated, _ = first.step(
+                int(np.flatnonzero(first.unwrapped.action_masks())[0])
+            )
+            done = terminated or truncated
+        obs, _ = first.reset()
+    for _ in range(2):
+        obs, *_ = first.step(int(np.flatnonzero(first.unwrapped.action_masks())[-1]))
+    saved = json.loads(json.dumps(first.state()))
+    assert saved["start"]["seed"] is None and len(saved["actions"]) == 2
+    second = EpisodeRecorder(target.make())
+    actions = [np.asarray(a["value"], dtype=a["dtype"])[()] for a in saved["actions"]]
+    second.arm(_from_json(saved["start"]), actions)
+    rebuilt, _ = second.reset(seed=123)  # the seed a VecEnv may pass is ignored
+    assert np.array_equal(rebuilt, obs)
+    action = int(np.flatnonzero(first.unwrapped.action_masks())[0])
+    assert np.array_equal(first.step(action)[0], second.step(action)[0])
+    first.close()
+    second.close()

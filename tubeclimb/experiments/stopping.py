@@ -3,7 +3,9 @@
 A signal that raised ``KeyboardInterrupt`` wherever it landed could cut SB3 between counting
 a step and storing its transition, or cut a checkpoint save. :class:`StopRequests` turns
 SIGINT and SIGTERM (what ``timeout``, schedulers and ``docker stop`` send) into a request that
-the checkpoint callback honours at the next point where model and buffer agree; further
+the checkpoint callback honours at the next rollout boundary (off-policy: the next step; on-policy:
+the end of the rollout and its update), where model, buffer, random generators and environments
+agree, so that the resumed run continues exactly as if never stopped; further
 signals while it saves are only counted, so the save always completes. A third signal outside
 a save gives up at once (``KeyboardInterrupt``), for a run stuck in its environment.
 """
