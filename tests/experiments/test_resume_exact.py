@@ -9,6 +9,7 @@ import json
 import os
 import random
 import signal
+import time
 import zipfile
 from pathlib import Path
 
@@ -17,6 +18,7 @@ import pytest
 import torch as th
 from tiny_runs import cli_process, monitor_lengths, read_manifest, tiny_argv, wait_for
 
+from tubeclimb.cli import main
 from tubeclimb.experiments.rng_state import EpisodeRecorder, capture, load_state, save_state
 from tubeclimb.experiments.train import TrainingInterrupted, train
 
@@ -71,45 +73,36 @@ def _assert_same_run(run: Path, whole: Path, how: str) -> None:
     )
 
 
-def test_killed_or_stopped_then_resumed_runs_match_an_uninterrupted_one_exactly(
-    tmp_path: Path, shared_cache: Path, trained: Path
+def test_stopped_resumed_killed_and_resumed_again_matches_an_uninterrupted_run_exactly(
+    root: Path, trained: Path
 ) -> None:
-    """``trained`` (the session's 300-step run, seed 0) is the uninterrupted reference."""
-    roots = {}
-    for name in ("kill", "term"):
-        roots[name] = tmp_path / name
-        roots[name].mkdir()
-        (roots[name] / "cache").symlink_to(shared_cache, target_is_directory=True)
-    argv = tiny_argv(0, STEPS)
-    kill = cli_process(argv, roots["kill"])
-    term = cli_process(argv, roots["term"])
-    runs = {name: roots[name] / "md3qn" / "tiny_0" for name in roots}
-    extra = random.Random().randint(0, 6)  # the kill lands at any step after a checkpoint
+    """One run stopped by SIGTERM after its first checkpoint, resumed, killed by SIGKILL at a
+    random step after its next checkpoint, resumed again: its artefacts are those of
+    ``trained`` (the session's uninterrupted 300-step run, seed 0), bit for bit."""
+    run = root / "md3qn" / "tiny_0"
+    proc = cli_process(tiny_argv(0, STEPS), root)
+    wait_for(lambda: (run / "checkpoints" / "manifest.json").is_file(), proc, 120)
+    proc.send_signal(signal.SIGTERM)  # saved at the next step boundary
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    stopped_at = read_manifest(run)["num_timesteps"]
+    assert 100 <= stopped_at < STEPS and read_manifest(run)["exact"]
 
-    def checkpointed(run: Path) -> bool:
-        return (run / "checkpoints" / "manifest.json").is_file()
-
-    wait_for(lambda: checkpointed(runs["term"]), term, 120)
-    term.send_signal(signal.SIGTERM)  # saved at the next step boundary
-    wait_for(lambda: checkpointed(runs["kill"]), kill, 120)
-    episodes = len(monitor_lengths(runs["kill"]))
-    wait_for(lambda: len(monitor_lengths(runs["kill"])) >= episodes + extra, kill, 60)
-    kill.kill()  # SIGKILL: no handler runs
-    kill.communicate()
-    _, err = term.communicate(timeout=60)
-    assert term.returncode == 128 + signal.SIGTERM, err
-    at = {name: read_manifest(run)["num_timesteps"] for name, run in runs.items()}
-    for name, run in runs.items():
-        assert 100 <= at[name] < STEPS and read_manifest(run)["exact"], (name, at)
-    resumed = {
-        name: cli_process(["train", "--resume", str(run), "--no-progress"], roots[name])
-        for name, run in runs.items()
-    }
-    for name, proc in resumed.items():
-        _, err = proc.communicate(timeout=120)
-        assert proc.returncode == 0, (name, err)
-    for name, run in runs.items():
-        _assert_same_run(run, trained, f"{name} at step {at[name]}")
+    proc = cli_process(["train", "--resume", str(run), "--no-progress"], root)
+    wait_for(lambda: read_manifest(run)["num_timesteps"] > stopped_at, proc, 120)
+    episodes = len(monitor_lengths(run))
+    extra = random.Random().randint(0, 4)  # the kill lands at any step after a checkpoint
+    deadline = time.monotonic() + 60
+    while len(monitor_lengths(run)) < episodes + extra and proc.poll() is None:
+        assert time.monotonic() < deadline, "timed out"
+        time.sleep(0.02)
+    proc.kill()  # SIGKILL: no handler runs
+    proc.communicate()
+    killed_at = read_manifest(run)["num_timesteps"]
+    assert stopped_at < killed_at <= STEPS and read_manifest(run)["exact"]
+    if killed_at < STEPS:  # else the kill came after the end
+        assert main(["train", "--resume", str(run), "--no-progress"]) == 0
+    _assert_same_run(run, trained, f"stopped at {stopped_at}, killed after {killed_at}")
 
 
 def test_the_resume_state_is_plain_json_and_arrays(tmp_path: Path, root: Path) -> None:
