@@ -44,13 +44,25 @@ def _monitor_rows(run: Path) -> list[list[str]]:
     return [[row.split(",")[i] for i in keep] for row in lines[1:]]
 
 
+# The landability memo is a translation-invariant cache: an entry holds the targets of the state
+# that filled it first, relative to its swing foot, so a table read from it can differ from a
+# fresh one in the last bits (~1e-13 mm). A resumed process starts with a cold memo, so float64
+# metrics of evaluation episodes (mm) can differ at that level while every action, weight and
+# count is bit-identical. Evaluation metrics are therefore compared to 1e-9 (mm or ratio).
+METRIC_ATOL = 1e-9
+
+
 def _assert_same_arrays(
-    left: dict[str, np.ndarray], right: dict[str, np.ndarray], what: str
+    left: dict[str, np.ndarray], right: dict[str, np.ndarray], what: str, atol: float = 0.0
 ) -> None:
     assert left.keys() == right.keys(), what
     for name in left:
         assert left[name].dtype == right[name].dtype, (what, name)
-        nan = left[name].dtype.kind in "fc"  # metrics undefined in an evaluation are NaN
+        if atol and left[name].dtype.kind == "f":  # metrics undefined in an evaluation: NaN
+            close = np.allclose(left[name], right[name], rtol=0.0, atol=atol, equal_nan=True)
+            assert close, (what, name)
+            continue
+        nan = left[name].dtype.kind in "fc"
         assert np.array_equal(left[name], right[name], equal_nan=nan), (what, name)
 
 
@@ -61,6 +73,7 @@ def _assert_same_run(run: Path, whole: Path, how: str) -> None:
         _arrays(run / "evaluations.npz"),
         _arrays(whole / "evaluations.npz"),
         f"{how}: evaluations.npz",
+        atol=METRIC_ATOL,
     )
     assert _monitor_rows(run) == _monitor_rows(whole), how
     done, ref = read_manifest(run), read_manifest(whole)
@@ -170,7 +183,10 @@ def test_maskable_ppo_stopped_and_resumed_matches_an_uninterrupted_run(
     for model in ("final_model.zip", "best_model.zip"):
         _assert_same_arrays(_tensors(stopped / model), _tensors(whole / model), model)
     _assert_same_arrays(
-        _arrays(stopped / "evaluations.npz"), _arrays(whole / "evaluations.npz"), "evaluations.npz"
+        _arrays(stopped / "evaluations.npz"),
+        _arrays(whole / "evaluations.npz"),
+        "evaluations.npz",
+        atol=METRIC_ATOL,
     )
     assert _monitor_rows(stopped) == _monitor_rows(whole)
 
