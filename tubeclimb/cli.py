@@ -3,6 +3,7 @@
 ``tubeclimb train --agent md3qn --env square_patch --seed 0 [--timesteps T] [--set k=v ...]``
 ``tubeclimb train --resume runs/md3qn/square_patch_0 [--timesteps T]``
 ``tubeclimb evaluate runs/md3qn/square_patch_0 [--episodes N] [--model best|final|last]``
+``tubeclimb evaluate --planner exact|greedy --env square_patch [--episodes N]``
 
 A mistake in the input (unknown agent or key, bad value, missing run folder, a damaged model
 or checkpoint, an environment the agent cannot use) prints one line to stderr and exits with
@@ -53,7 +54,10 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("-v", "--verbose", action="count", default=0, help="SB3 verbosity")
 
     evaluate = commands.add_parser("evaluate", help="metric table of a run on fixed episodes")
-    evaluate.add_argument("run_dir", type=Path, metavar="RUN_DIR")
+    evaluate.add_argument("run_dir", type=Path, metavar="RUN_DIR", nargs="?",
+                          help="run folder (not with --planner)")
+    evaluate.add_argument("--planner", choices=["exact", "greedy"],
+                          help="score a search planner instead of a run (needs --env)")
     evaluate.add_argument("--episodes", type=int, help="number of fixed cases (default: all)")
     evaluate.add_argument("--model", default="best", choices=["best", "final", "last"])
     evaluate.add_argument("--env", help="evaluate on another task (same action count)")
@@ -116,9 +120,20 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    from tubeclimb.experiments.evaluate import evaluate_run
+    from tubeclimb.experiments.evaluate import evaluate_planner, evaluate_run
     from tubeclimb.experiments.metrics import format_table
 
+    if args.planner is not None:
+        if args.run_dir is not None or args.env is None:
+            raise ConfigError("--planner takes --env TASK and no RUN_DIR")
+        result = evaluate_planner(args.planner, args.env, episodes=args.episodes)
+        print(format_table(result.summary, f"planner {args.planner} on {result.env_name}, "
+                                           f"{len(result.episodes)} episodes"))
+        if result.saved_as is not None:
+            print(f"saved {result.saved_as} and {result.saved_as.with_suffix('.csv').name}")
+        return 0
+    if args.run_dir is None:
+        raise ConfigError("evaluate needs RUN_DIR (or --planner exact|greedy --env TASK)")
     result = evaluate_run(args.run_dir, episodes=args.episodes, which=args.model, env=args.env)
     title = (
         f"{args.run_dir} ({args.model} model) on {result.env_name}, {len(result.episodes)} episodes"

@@ -41,6 +41,19 @@ class OscillationMonitor:
         self._dist.clear()
         self._dist.append(float(distance_to_goal))
 
+    def copy(self) -> OscillationMonitor:
+        """An independent copy (search planners branch an episode's history)."""
+        twin = OscillationMonitor.__new__(OscillationMonitor)
+        twin.window, twin.epsilon = self.window, self.epsilon
+        twin.swing_backtrack = self.swing_backtrack
+        twin._left = list(self._left)
+        twin._dist = deque(self._dist, maxlen=self.window + 1)
+        return twin
+
+    def history_key(self) -> tuple:
+        """What the rules still depend on, hashable (distances rounded to 1 nm)."""
+        return (tuple(self._left), tuple(round(d * 1e6) for d in self._dist))
+
     def update(
         self,
         leg: int,

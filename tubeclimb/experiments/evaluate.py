@@ -8,6 +8,14 @@ editing a task file after training does not change the score. Results go to
 episode) in the run folder; ``--env OTHER`` writes ``evaluation_<OTHER>.json`` / ``.csv``
 beside them instead. The model file is loaded without unpickling anything
 (:mod:`tubeclimb.experiments.model_io`).
+
+Every episode of a TubeClimb task also gets its **optimality gap** against the exact optimum of
+its case (:mod:`tubeclimb.experiments.optima`, cached under ``runs/cache/optima``).
+:func:`evaluate_planner` scores the search planners (``exact``, ``greedy``) on the same cases
+with the same table: each plan is replayed through the environment, so its metrics are the
+env's own; a case whose exact search ran out of budget is a failed episode with termination
+reason ``budget_exhausted`` (no moves played, no gap). Its files go to
+``runs/planners/<name>/<task>/``.
 """
 
 from __future__ import annotations
@@ -23,7 +31,7 @@ from sb3_contrib.common.maskable.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import VecEnv
 
 from tubeclimb.config.agent import AgentConfig
-from tubeclimb.config.base import ConfigError
+from tubeclimb.config.base import ConfigError, runs_dir
 from tubeclimb.experiments.callbacks import EPISODE_METRICS_KEY
 from tubeclimb.experiments.checkpoint import read_checkpoint
 from tubeclimb.experiments.envs import (
@@ -34,6 +42,7 @@ from tubeclimb.experiments.envs import (
 )
 from tubeclimb.experiments.metrics import METRICS, summarize
 from tubeclimb.experiments.model_io import load_model_file
+from tubeclimb.experiments.optima import add_gaps, exact_optima
 from tubeclimb.experiments.run_dir import RunDir
 
 MODEL_FILES = {
@@ -110,6 +119,10 @@ def _evaluate(
     evaluate_policy(
         model, eval_env, n_eval_episodes=count, callback=record, use_masking=masked, warn=False
     )
+    if n_cases:  # row i played fixed case i % n_cases (FixedEpisodes, one env)
+        task_env = eval_env.envs[0].unwrapped
+        cases = task_env.evaluation_episodes()
+        add_gaps(rows, exact_optima(task_env, [cases[i % n_cases] for i in range(len(rows))]))
     result = Evaluation(summarize(rows), rows, model_file, target.name)
     if save:
         stem = "evaluation" if env is None else f"evaluation_{target.name}"
@@ -131,20 +144,100 @@ def _model_file(run: RunDir, which: str) -> Path:
 
 
 def _save(run: RunDir, result: Evaluation, which: str, masked: bool, stem: str) -> None:
+    settings = {"model": which, "model_file": str(result.model_file), "masked": masked}
+    _write(run.path, result, settings, stem)
+
+
+def _write(folder: Path, result: Evaluation, settings: dict[str, Any], stem: str) -> None:
+    """``<stem>.json`` (summary, definitions, settings) and ``<stem>.csv`` (one row/episode)."""
     summary = {
         "env": result.env_name,
-        "model": which,
-        "model_file": str(result.model_file),
+        **settings,
         "episodes": len(result.episodes),
-        "masked": masked,
         "metrics": result.summary,
         "definitions": METRICS,
     }
-    (run.path / f"{stem}.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
+    (folder / f"{stem}.json").write_text(json.dumps(summary, indent=2), encoding="utf-8")
     keys: list[str] = []
     for row in result.episodes:
         keys += [k for k in row if k not in keys]
-    with (run.path / f"{stem}.csv").open("w", newline="", encoding="utf-8") as handle:
+    with (folder / f"{stem}.csv").open("w", newline="", encoding="utf-8") as handle:
         writer = csv.DictWriter(handle, fieldnames=keys)
         writer.writeheader()
         writer.writerows(result.episodes)
+
+
+#: The search planners :func:`evaluate_planner` knows.
+PLANNERS = ("exact", "greedy")
+
+
+def evaluate_planner(
+    name: str,
+    task: str,
+    episodes: int | None = None,
+    save: bool = True,
+    node_budget: int | None = None,
+    time_budget: float | None = None,
+) -> Evaluation:
+    """Play ``episodes`` fixed cases (default: all) of ``task`` with planner ``name``.
+
+    The result has the type of :func:`evaluate_run`'s, rows with ``optimality_gap`` too; the
+    budgets (default: :mod:`tubeclimb.planners.search`'s) bound each exact search.
+    """
+    from tubeclimb.env.gait_env import TubeClimbEnv
+    from tubeclimb.env.search_model import SearchModel
+    from tubeclimb.planners import search
+
+    if name not in PLANNERS:
+        raise ConfigError(f"--planner {name}: must be one of {', '.join(PLANNERS)}")
+    target = resolve_env(task)
+    env = target.make()
+    if not isinstance(env.unwrapped, TubeClimbEnv):
+        raise ConfigError(f"--env {task}: planners need a TubeClimb task")
+    env = env.unwrapped
+    cases = env.evaluation_episodes()
+    count = len(cases) if episodes is None else episodes
+    if not 0 < count <= len(cases):
+        raise ConfigError(f"--episodes {count}: {target.name} has {len(cases)} fixed cases")
+    budgets = {
+        "node_budget": search.NODE_BUDGET if node_budget is None else node_budget,
+        "time_budget": search.TIME_BUDGET_S if time_budget is None else time_budget,
+    }
+    specs = cases[:count]
+    optima = exact_optima(env, specs, **budgets)
+    rows = []
+    for index, (spec, opt) in enumerate(zip(specs, optima, strict=True)):
+        if name == "exact":
+            actions = opt["actions"] if opt["status"] == search.OPTIMAL else None
+        else:
+            actions = list(search.greedy_plan(SearchModel(env, spec)).actions)
+        rows.append(_replay(env, index, actions, opt["status"]))
+    add_gaps(rows, optima)
+    where = runs_dir() / "planners" / name / target.name
+    result = Evaluation(summarize(rows), rows, where, target.name)
+    if save:
+        where.mkdir(parents=True, exist_ok=True)
+        _write(where, result, {"planner": name, **budgets}, "evaluation")
+        result = Evaluation(result.summary, rows, where, target.name, where / "evaluation.json")
+    return result
+
+
+def _replay(env: Any, index: int, actions: list[int] | None, status: str) -> dict[str, Any]:
+    """The env's own episode metrics of a plan played on fixed case ``index``."""
+    if actions is None:
+        return {"episode": index, "success": False, "steps": 0, "invalid_actions": 0,
+                "termination_reason": status, "return": None}
+    env.reset(options={"eval_index": index})
+    total, info, done = 0.0, {}, False
+    for action in actions:
+        _, reward, terminated, truncated, info = env.step(action)
+        total += reward
+        done = terminated or truncated
+        if done:
+            break
+    if not done:  # a plan that stops early: the env has not ended the episode
+        return {"episode": index, "success": False, "steps": len(actions),
+                "termination_reason": "plan_ended", "return": total}
+    row = {"episode": index, **info[EPISODE_METRICS_KEY]}
+    row["return"] = total
+    return row

@@ -20,6 +20,8 @@ METRICS: dict[str, str] = {
     "steps_to_goal": "mean foot moves of the successful episodes (NaN without any success)",
     "invalid_action_rate": "invalid actions / all actions taken (one ends its episode)",
     "mean_deviation_mm": "mean distance of the base to the start-goal segment (mm)",
+    "optimality_gap": "mean of steps / exact optimum - 1 over successful episodes whose case "
+    "has a known optimum (NaN without any)",
 }
 
 
@@ -51,6 +53,9 @@ def summarize(episodes: Iterable[Mapping[str, Any]]) -> dict[str, float]:
         else math.nan,
         "mean_deviation_mm": mean(
             [float(r["mean_deviation"]) for r in rows if "mean_deviation" in r]
+        ),
+        "optimality_gap": mean(
+            [float(r["optimality_gap"]) for r in rows if r.get("optimality_gap") is not None]
         ),
     }
 
