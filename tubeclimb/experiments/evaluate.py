@@ -69,8 +69,13 @@ def evaluate_run(
     which: str = "best",
     env: str | None = None,
     save: bool = True,
+    optimality: bool = True,
 ) -> Evaluation:
-    """Play ``episodes`` fixed cases (default: all of them) with the run's ``which`` model."""
+    """Play ``episodes`` fixed cases (default: all of them) with the run's ``which`` model.
+
+    ``optimality``: also compute (or read from the cache) each case's exact optimum and the
+    episodes' optimality gap (off: the gap columns are absent and the summary's gap is NaN).
+    """
     th.set_num_threads(1)
     run = RunDir.open(Path(run_dir))
     _, cfg, target, _ = run.settings()
@@ -79,7 +84,8 @@ def evaluate_run(
     model_file = _model_file(run, which)
     eval_env = make_eval_env(target)
     try:
-        return _evaluate(run, cfg, target, model_file, eval_env, episodes, which, env, save)
+        return _evaluate(run, cfg, target, model_file, eval_env, episodes, which, env, save,
+                         optimality)
     finally:
         eval_env.close()
 
@@ -94,6 +100,7 @@ def _evaluate(
     which: str,
     env: str | None,
     save: bool,
+    optimality: bool = True,
 ) -> Evaluation:
     n_cases = eval_env.get_attr("n_cases")[0]
     count = episodes if episodes is not None else (n_cases or DEFAULT_EVAL_EPISODES)
@@ -119,7 +126,7 @@ def _evaluate(
     evaluate_policy(
         model, eval_env, n_eval_episodes=count, callback=record, use_masking=masked, warn=False
     )
-    if n_cases:  # row i played fixed case i % n_cases (FixedEpisodes, one env)
+    if n_cases and optimality:  # row i played fixed case i % n_cases (FixedEpisodes, one env)
         task_env = eval_env.envs[0].unwrapped
         cases = task_env.evaluation_episodes()
         add_gaps(rows, exact_optima(task_env, [cases[i % n_cases] for i in range(len(rows))]))
