@@ -14,8 +14,9 @@ depend on history, not on the stance. So the search runs in two phases:
 2. Otherwise A* again with the monitor's history in the state (exact, larger).
 
 A budget (expanded nodes, seconds) that runs out gives status ``budget_exhausted`` with the best
-lower bound (the smallest ``g + h`` left open) and no plan: a plan is returned as optimal only
-when A* proved it so.
+lower bound (the smallest ``g + h`` left open: some state of an optimal plan is always open with
+its optimal ``g``, so that minimum never exceeds the optimum) and no plan: a plan is returned as
+optimal only when A* proved it so.
 
 **Heuristic** (:class:`MoveBound`), admissible. Every base the env reaches after a move lies,
 in the heading frame, in the square of half-size ``m`` around the feet centre minus the nominal
@@ -212,7 +213,7 @@ def _astar(
             actions, stances = _path(node)
             return PlanResult(OPTIMAL, actions, stances, node.g, node.g, expanded)
         if expanded >= node_budget or time.perf_counter() - started > time_budget:
-            return PlanResult(BUDGET, lower_bound=f, expanded=expanded)
+            return PlanResult(BUDGET, lower_bound=max(f, floor), expanded=expanded)
         expanded += 1
         moves = model.moves(node.stance)
         bounds = h.batch([m.stance for m in moves]) if moves else []
