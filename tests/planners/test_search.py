@@ -232,3 +232,19 @@ def test_budget_never_claims_optimal(tiny: TubeClimbEnv) -> None:
         model = SearchModel(tiny, tiny.evaluation_episodes()[index])
         full, cut = exact_plan(model), exact_plan(model, node_budget=1)
         assert cut.status == "budget_exhausted" and 1 <= cut.lower_bound <= full.cost
+
+
+def test_history_search_agrees_where_the_rules_do_not_bind(tiny: TubeClimbEnv) -> None:
+    """Phase 2 (oscillation history in the state) finds the same optimum as phase 1 on cases
+    whose relaxed plans already pass the env's monitor, and its plans replay in the env."""
+    import time
+
+    from tubeclimb.planners.search import _astar
+
+    for index in range(3):
+        spec = tiny.evaluation_episodes()[index]
+        model = SearchModel(tiny, spec)
+        relaxed = exact_plan(model)
+        full = _astar(model, MoveBound(model), 50_000, 30.0, True, time.perf_counter())
+        assert relaxed.phase == 1 and full.status == OPTIMAL and full.cost == relaxed.cost
+        assert replay(tiny, spec, full.actions)[0]
