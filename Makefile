@@ -9,12 +9,15 @@ AGENT  ?= md3qn
 ENV    ?= square_patch
 SEED   ?= 0
 ARGS   ?=
+STUDY  ?= studies/full.yaml
+WORKERS ?= 2
+STUDY_DIR ?= docs/results/data
 
 # One BLAS/torch thread: with two, SB3 slows 5-9x whenever another process runs.
 export OMP_NUM_THREADS := 1
 export MKL_NUM_THREADS := 1
 
-.PHONY: setup test sb3-suite train bench figures tensorboard lint format clean
+.PHONY: setup test sb3-suite train bench figures tensorboard lint format clean ablate ablate-quick report
 
 $(STAMP): setup.cfg pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -35,6 +38,16 @@ sb3-suite: $(STAMP)  ## SB3's own DQN tests (from its sdist, cached under runs/)
 train: $(STAMP)  ## train MD3QN on the default square training plate, then print its metric table
 	$(BIN)/tubeclimb train --agent $(AGENT) --env $(ENV) --seed $(SEED) $(ARGS)
 	$(BIN)/tubeclimb evaluate "$${TUBECLIMB_RUNS:-runs}/$(AGENT)/$(ENV)_$(SEED)"
+
+ablate: $(STAMP)  ## run a study (STUDY=studies/full.yaml) in WORKERS processes; ARGS="--backend ray"
+	$(BIN)/tubeclimb ablate $(STUDY) --workers $(WORKERS) $(ARGS)
+
+ablate-quick: $(STAMP)  ## the whole pipeline, small (studies/quick.yaml), then docs/results.md
+	$(BIN)/tubeclimb ablate studies/quick.yaml --workers $(WORKERS) $(ARGS)
+	$(BIN)/tubeclimb report "$${TUBECLIMB_RUNS:-runs}/studies/quick" --markdown docs/results.md
+
+report: $(STAMP)  ## docs/results.md from a study folder or summary files (STUDY_DIR=docs/results/data)
+	$(BIN)/tubeclimb report $(STUDY_DIR) --markdown docs/results.md
 
 bench: $(STAMP)  ## run every benchmark; JSON results under runs/bench/
 	$(BIN)/python bench/run_all.py

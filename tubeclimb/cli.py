@@ -3,6 +3,8 @@
 ``tubeclimb train --agent md3qn --env square_patch --seed 0 [--timesteps T] [--set k=v ...]``
 ``tubeclimb train --resume runs/md3qn/square_patch_0 [--timesteps T]``
 ``tubeclimb evaluate runs/md3qn/square_patch_0 [--episodes N] [--model best|final|last]``
+``tubeclimb ablate studies/full.yaml [--workers N] [--backend local|ray] [--address ADDR]``
+``tubeclimb report runs/studies/full [--markdown docs/results.md]``
 
 A mistake in the input (unknown agent or key, bad value, missing run folder, a damaged model
 or checkpoint, an environment the agent cannot use) prints one line to stderr and exits with
@@ -57,7 +59,23 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--episodes", type=int, help="number of fixed cases (default: all)")
     evaluate.add_argument("--model", default="best", choices=["best", "final", "last"])
     evaluate.add_argument("--env", help="evaluate on another task (same action count)")
+    _add_study_commands(commands)
     return parser
+
+
+def _add_study_commands(commands: argparse._SubParsersAction) -> None:
+    """``ablate`` and ``report`` (:mod:`tubeclimb.experiments.study`, ``.report``)."""
+    ablate = commands.add_parser("ablate", help="run a study: agents x tasks x seeds")
+    ablate.add_argument("study", metavar="STUDY.yaml", help="studies/<name>.yaml or a path")
+    ablate.add_argument("--out", type=Path, help="study folder (default: runs/studies/<name>)")
+    ablate.add_argument("--workers", type=int, default=1, help="parallel runs (default 1)")
+    ablate.add_argument("--backend", default="local", choices=["local", "ray"])
+    ablate.add_argument("--address", help="Ray cluster address (default: a local Ray)")
+    ablate.add_argument("--no-progress", action="store_true", help="no progress bar")
+    report = commands.add_parser("report", help="tables and figures of a study folder")
+    report.add_argument("study_dir", type=Path, metavar="STUDY_DIR")
+    report.add_argument("--markdown", type=Path, help="page to write (figures beside it)")
+    report.add_argument("--reps", type=int, default=2000, help="bootstrap resamples")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -66,6 +84,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "train":
             return _train(args)
+        if args.command == "ablate":
+            return _ablate(args)
+        if args.command == "report":
+            return _report(args)
         return _evaluate(args)
     except ConfigError as exc:
         print(f"tubeclimb: error: {_one_line(str(exc))}", file=sys.stderr)
@@ -126,6 +148,28 @@ def _evaluate(args: argparse.Namespace) -> int:
     print(format_table(result.summary, title))
     if result.saved_as is not None:
         print(f"saved {result.saved_as} and {result.saved_as.with_suffix('.csv').name}")
+    return 0
+
+
+def _ablate(args: argparse.Namespace) -> int:
+    from tubeclimb.experiments.study import run_study
+
+    result = run_study(args.study, args.out, workers=args.workers, backend=args.backend,
+                       address=args.address, progress=not args.no_progress)
+    done = len(result.outcomes) - len(result.failed)
+    print(f"study folder: {result.folder}; {done} runs done, {len(result.skipped)} already "
+          f"finished, {len(result.failed)} failed")
+    for outcome in result.failed:
+        print(f"tubeclimb: failed: {outcome.label}: {outcome.error}", file=sys.stderr)
+    return 1 if result.failed else 0
+
+
+def _report(args: argparse.Namespace) -> int:
+    from tubeclimb.experiments.report import main_report
+
+    if args.reps < 100:
+        raise ConfigError(f"--reps {args.reps}: at least 100 bootstrap resamples")
+    main_report(args.study_dir, args.markdown, args.reps)
     return 0
 
 

@@ -219,8 +219,13 @@ def _overrides(*layers: dict[str, Any]) -> list[str]:
     merged: dict[str, Any] = {}
     for layer in layers:
         merged.update(layer)
-    return [f"{k}={yaml.safe_dump(v, default_flow_style=True).strip().removesuffix('...')
-                    .strip()}" for k, v in merged.items()]
+    return [f"{k}={_yaml_value(v)}" for k, v in merged.items()]
+
+
+def _yaml_value(value: Any) -> str:
+    """``value`` as the one-line YAML that ``--set`` parses back to it."""
+    text = yaml.safe_dump(value, default_flow_style=True).strip()
+    return text.removesuffix("...").strip()
 
 
 def default_folder(study: StudyConfig) -> Path:
