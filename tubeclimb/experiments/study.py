@@ -171,11 +171,17 @@ class StudyPlan:
     runs: list[RunSpec]
 
 
-def load_study(path: str | Path) -> StudyConfig:
-    """A study YAML, checked (one-line :class:`ConfigError` naming the file and the key)."""
+def _study_file(path: str | Path) -> Path:
+    """A study path, or a bare name looked up in ``studies/``."""
     file = Path(path)
     if not file.is_file() and not file.suffix:
         file = STUDIES_DIR / f"{path}.yaml"
+    return file
+
+
+def load_study(path: str | Path) -> StudyConfig:
+    """A study YAML, checked (one-line :class:`ConfigError` naming the file and the key)."""
+    file = _study_file(path)
     data = load_yaml(file)
     study = validate(StudyConfig, data, str(file))
     _check_names(study, str(file))
@@ -239,9 +245,12 @@ def plan_study(path: str | Path, folder: Path | None = None) -> StudyPlan:
     from tubeclimb.experiments.envs import resolve_env
 
     study = load_study(path)
-    for entry in study.entries():
+    for i, entry in enumerate(study.entries()):
         if entry.planner is not None:
-            planner_support(entry.planner)
+            try:
+                planner_support(entry.planner)
+            except ConfigError as exc:
+                raise ConfigError(f"{_study_file(path)}: agents.{i}: {exc}") from None
     out = Path(folder) if folder is not None else default_folder(study)
     out.mkdir(parents=True, exist_ok=True)
     _write_study_files(out, study)
@@ -448,8 +457,8 @@ def _train(spec: RunSpec, resume: bool, overwrite: bool) -> float:
     run_dir = Path(spec.run_dir)
     before = _previous_train_seconds(run_dir) if resume else 0.0
     start = time.perf_counter()
-    if resume:
-        train(agent="", env="", resume=run_dir, progress_bar=False)
+    if resume:  # the study's budget, so that a raised budget also applies to resumed runs
+        train(agent="", env="", resume=run_dir, timesteps=spec.timesteps, progress_bar=False)
     else:
         assert spec.agent is not None
         train(
