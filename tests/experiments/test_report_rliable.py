@@ -61,12 +61,33 @@ def test_probability_of_improvement_of_separated_runs() -> None:
     rows = []
     for seed in range(3):
         for task in ("a", "b"):
-            rows.append({"entry": "md3qn", "task": task, "seed": seed, "eval": "train",
-                         "overall_score": 10.0 + seed})
-            rows.append({"entry": "d3qn", "task": task, "seed": seed, "eval": "train",
-                         "overall_score": float(seed)})
-            rows.append({"entry": "same", "task": task, "seed": seed, "eval": "train",
-                         "overall_score": 10.0 + seed})
+            rows.append(
+                {
+                    "entry": "md3qn",
+                    "task": task,
+                    "seed": seed,
+                    "eval": "train",
+                    "overall_score": 10.0 + seed,
+                }
+            )
+            rows.append(
+                {
+                    "entry": "d3qn",
+                    "task": task,
+                    "seed": seed,
+                    "eval": "train",
+                    "overall_score": float(seed),
+                }
+            )
+            rows.append(
+                {
+                    "entry": "same",
+                    "task": task,
+                    "seed": seed,
+                    "eval": "train",
+                    "overall_score": 10.0 + seed,
+                }
+            )
     points, intervals = probability_of_improvement(rows, "overall_score", reps=200)
     assert points["md3qn,d3qn"] == pytest.approx(1.0)
     assert points["md3qn,same"] == pytest.approx(0.5)

@@ -21,8 +21,9 @@ def spy(monkeypatch: pytest.MonkeyPatch) -> TrainSpy:
     return counter
 
 
-def test_restarting_a_finished_study_runs_nothing(root: Path, tmp_path: Path,
-                                                  spy: TrainSpy) -> None:
+def test_restarting_a_finished_study_runs_nothing(
+    root: Path, tmp_path: Path, spy: TrainSpy
+) -> None:
     study = write_study(tmp_path, seeds=[0], timesteps=60)
     out = tmp_path / "study"
     first = run_study(study, out, progress=False)
@@ -37,8 +38,9 @@ def test_restarting_a_finished_study_runs_nothing(root: Path, tmp_path: Path,
     assert second.outcomes == [] and second.skipped == ["md3qn/tiny_0"]
 
 
-def test_an_interrupted_run_is_resumed_not_restarted(root: Path, tmp_path: Path,
-                                                     trained: Path, spy: TrainSpy) -> None:
+def test_an_interrupted_run_is_resumed_not_restarted(
+    root: Path, tmp_path: Path, trained: Path, spy: TrainSpy
+) -> None:
     # The shared 300-step run with its checkpoint at 300, its final model removed: what a
     # study killed between its last checkpoint and the end of training leaves behind.
     study = write_study(tmp_path, seeds=[0], timesteps=400)
@@ -78,8 +80,9 @@ def test_unknown_agent_task_and_duplicate_keys_are_one_line_errors(tmp_path: Pat
 
 
 def test_heldout_tasks_are_written_into_the_study_folder(root: Path, tmp_path: Path) -> None:
-    study = write_study(tmp_path, seeds=[0, 1], timesteps=60,
-                        heldout={"eval_seeds": [5], "plugging": [0.0, 0.1]})
+    study = write_study(
+        tmp_path, seeds=[0, 1], timesteps=60, heldout={"eval_seeds": [5], "plugging": [0.0, 0.1]}
+    )
     plan = plan_study(study, tmp_path / "study")
     names = sorted(p.name for p in (tmp_path / "study" / "tasks").iterdir())
     assert names == ["tiny_evalseed5.yaml", "tiny_plug00.yaml", "tiny_plug10.yaml"]

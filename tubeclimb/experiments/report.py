@@ -61,13 +61,30 @@ SUMMARY_FILES = ("runs.csv", "curves.csv", "study.json")
 # ----------------------------------------------------------------------------- stage 1
 
 
-def steps_to_success(timesteps: Sequence[float], success: Sequence[float],
-                     level: float = 0.95) -> float:
+def steps_to_success(
+    timesteps: Sequence[float], success: Sequence[float], level: float = 0.95
+) -> float:
     """First evaluation step whose success rate reached ``level`` (NaN if none did)."""
     for step, rate in zip(timesteps, success, strict=True):
         if rate >= level:
             return float(step)
     return math.nan
+
+
+def monitor_rate(path: Path) -> float | None:
+    """Training env steps per second between the first and the last training episode of a
+    monitor CSV (SB3's ``t``: seconds since the env was made): the steady rate, start-up
+    excluded, periodic evaluations included. None with fewer than two episodes."""
+    if not path.is_file():
+        return None
+    with path.open(encoding="utf-8") as handle:
+        handle.readline()  # SB3's JSON header line
+        rows = list(csv.DictReader(handle))
+    if len(rows) < 2:
+        return None
+    t0, t1 = float(rows[0]["t"]), float(rows[-1]["t"])
+    steps = sum(int(r["l"]) for r in rows[1:])
+    return steps / (t1 - t0) if t1 > t0 else None
 
 
 def _curve_arrays(npz: Path) -> dict[str, np.ndarray]:
@@ -99,13 +116,24 @@ def collect(study_dir: Path) -> tuple[list[dict[str, Any]], list[dict[str, Any]]
 
         base["task"] = resolve_env(str(base["task"])).name
         extra: dict[str, Any] = {"train_seconds": marker.get("train_seconds", math.nan)}
+        if (run_dir / "config.yml").is_file():
+            config = load_yaml(run_dir / "config.yml")
+            extra["timesteps"] = float(config["agent"]["total_timesteps"])
+        rate = monitor_rate(run_dir / "0.monitor.csv")
+        if rate is not None:
+            extra["steps_per_second"] = rate
         npz = run_dir / "evaluations.npz"
         arrays = _curve_arrays(npz) if npz.is_file() else {}
         if "success_rate" in arrays:
             extra["steps_to_95"] = steps_to_success(arrays["timesteps"], arrays["success_rate"])
         for i, step in enumerate(arrays.get("timesteps", [])):
-            curves.append({**base, "timesteps": float(step),
-                           **{k: float(v[i]) for k, v in arrays.items() if k != "timesteps"}})
+            curves.append(
+                {
+                    **base,
+                    "timesteps": float(step),
+                    **{k: float(v[i]) for k, v in arrays.items() if k != "timesteps"},
+                }
+            )
         for key, evaluation in marker.get("evaluations", {}).items():
             if "metrics" not in evaluation:
                 continue  # a held-out task the model cannot play (recorded with its reason)
@@ -120,13 +148,26 @@ def collect(study_dir: Path) -> tuple[list[dict[str, Any]], list[dict[str, Any]]
             study[name.split(".")[0]] = load_yaml(folder / name)
     if (folder / "command.txt").is_file():
         study["command"] = (folder / "command.txt").read_text(encoding="utf-8").strip()
+    outcomes = folder / "outcomes.json"
+    if outcomes.is_file() and "meta" in study:
+        # Study wall time: from the study's start to its last outcome (this attempt's runs).
+        started = datetime.fromisoformat(str(study["meta"]["started"]))
+        ended = datetime.fromtimestamp(outcomes.stat().st_mtime, UTC)
+        info = json.loads(outcomes.read_text(encoding="utf-8"))
+        study["wall"] = {
+            "seconds": (ended - started).total_seconds(),
+            "runs": len(info.get("outcomes", [])),
+            "workers": info.get("workers"),
+            "backend": info.get("backend"),
+            "skipped": len(info.get("skipped", [])),
+        }
     return runs, curves, study
 
 
 def _heldout_name(env: str, task: str) -> str:
     """``square_patch_plug05`` -> ``plug05``; another task keeps its own name."""
     prefix = f"{task}_"
-    return env[len(prefix):] if env.startswith(prefix) else env
+    return env[len(prefix) :] if env.startswith(prefix) else env
 
 
 def write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
@@ -183,8 +224,7 @@ def _quiet_arch() -> None:
     """arch (rliable's bootstrap) warns that ``random_state`` will go; rliable 1.2 passes it."""
     import warnings
 
-    warnings.filterwarnings("ignore", message="random_state is deprecated",
-                            category=FutureWarning)
+    warnings.filterwarnings("ignore", message="random_state is deprecated", category=FutureWarning)
 
 
 def estimate(scores: np.ndarray, reps: int = 2000, seed: int = 0) -> Estimate:
@@ -210,12 +250,20 @@ def estimate(scores: np.ndarray, reps: int = 2000, seed: int = 0) -> Estimate:
         {"x": matrix}, func, reps=reps, random_state=_rng(seed)
     )
     p, ci = points["x"], intervals["x"]
-    return Estimate(matrix.shape[0], float(p[0]), float(ci[0, 0]), float(ci[1, 0]),
-                    float(p[1]), float(ci[0, 1]), float(ci[1, 1]))
+    return Estimate(
+        matrix.shape[0],
+        float(p[0]),
+        float(ci[0, 0]),
+        float(ci[1, 0]),
+        float(p[1]),
+        float(ci[0, 1]),
+        float(ci[1, 1]),
+    )
 
 
-def relative_change(method: np.ndarray, baseline: np.ndarray, reps: int = 2000,
-                    seed: int = 0) -> tuple[float, float, float]:
+def relative_change(
+    method: np.ndarray, baseline: np.ndarray, reps: int = 2000, seed: int = 0
+) -> tuple[float, float, float]:
     """100 (mean(method) - mean(baseline)) / |mean(baseline)| with a 95 % interval from
     rliable's independent bootstrap of the two groups of runs."""
     from rliable import library as rly
@@ -236,14 +284,18 @@ def relative_change(method: np.ndarray, baseline: np.ndarray, reps: int = 2000,
     return float(points["d"][0]), float(intervals["d"][0, 0]), float(intervals["d"][1, 0])
 
 
-def _score_matrix(rows: list[dict[str, Any]], entry: str, tasks: Sequence[str],
-                  metric: str) -> np.ndarray:
+def _score_matrix(
+    rows: list[dict[str, Any]], entry: str, tasks: Sequence[str], metric: str
+) -> np.ndarray:
     """(seeds x tasks) of ``metric`` for ``entry``; the seeds every task has."""
-    per_task = [{r["seed"]: r.get(metric, math.nan) for r in rows
-                 if r["entry"] == entry and r["task"] == t} for t in tasks]
+    per_task = [
+        {r["seed"]: r.get(metric, math.nan) for r in rows if r["entry"] == entry and r["task"] == t}
+        for t in tasks
+    ]
     seeds = sorted(set.intersection(*(set(p) for p in per_task))) if per_task else []
     return np.array([[p[s] for p in per_task] for s in seeds], dtype=float).reshape(
-        len(seeds), len(tasks))
+        len(seeds), len(tasks)
+    )
 
 
 # ----------------------------------------------------------------------------- stage 2
@@ -263,8 +315,11 @@ def summarize_rows(runs: list[dict[str, Any]], reps: int) -> list[dict[str, Any]
     for entry in _ordered(r["entry"] for r in runs):
         for task in _ordered(r["task"] for r in runs):
             for name in _ordered(r["eval"] for r in runs):
-                cell = [r for r in runs
-                        if r["entry"] == entry and r["task"] == task and r["eval"] == name]
+                cell = [
+                    r
+                    for r in runs
+                    if r["entry"] == entry and r["task"] == task and r["eval"] == name
+                ]
                 if not cell:
                     continue
                 metrics = METRIC_LABELS if name == "train" else HELDOUT_METRICS
@@ -273,8 +328,15 @@ def summarize_rows(runs: list[dict[str, Any]], reps: int) -> list[dict[str, Any]
                     if np.isnan(values).all() and metric not in ("steps_to_goal", "steps_to_95"):
                         continue  # not measured here (e.g. no optimality gap without planners)
                     est = estimate(values, reps)
-                    out.append({"entry": entry, "task": task, "eval": name, "metric": metric,
-                                **est.__dict__})
+                    out.append(
+                        {
+                            "entry": entry,
+                            "task": task,
+                            "eval": name,
+                            "metric": metric,
+                            **est.__dict__,
+                        }
+                    )
     return out
 
 
@@ -289,8 +351,10 @@ def _fmt(value: float, digits: int = 3) -> str:
 def _cell(row: dict[str, Any] | None) -> str:
     if row is None or row["n"] == 0:
         return "n/a"
-    return (f"{_fmt(row['mean'])} [{_fmt(row['mean_low'])}, {_fmt(row['mean_high'])}]"
-            f" (IQM {_fmt(row['iqm'])})")
+    return (
+        f"{_fmt(row['mean'])} [{_fmt(row['mean_low'])}, {_fmt(row['mean_high'])}]"
+        f" (IQM {_fmt(row['iqm'])})"
+    )
 
 
 def _table(header: list[str], rows: list[list[str]]) -> list[str]:
@@ -304,17 +368,29 @@ def paper_rows(runs: list[dict[str, Any]], reps: int) -> list[dict[str, Any]]:
     train = [r for r in runs if r["eval"] == "train"]
     out = []
     for task in _ordered(r["task"] for r in train):
+
         def values(entry: str, metric: str, task: str = task) -> np.ndarray:
-            return np.array([r.get(metric, math.nan) for r in train
-                             if r["entry"] == entry and r["task"] == task], dtype=float)
+            return np.array(
+                [
+                    r.get(metric, math.nan)
+                    for r in train
+                    if r["entry"] == entry and r["task"] == task
+                ],
+                dtype=float,
+            )
 
         if not len(values(PAPER_METHOD, "overall_score")) or not len(
-                values(PAPER_BASELINE, "overall_score")):
+            values(PAPER_BASELINE, "overall_score")
+        ):
             continue
-        score = relative_change(values(PAPER_METHOD, "overall_score"),
-                                values(PAPER_BASELINE, "overall_score"), reps)
-        stride = relative_change(values(PAPER_METHOD, "stride_length_mm"),
-                                 values(PAPER_BASELINE, "stride_length_mm"), reps)
+        score = relative_change(
+            values(PAPER_METHOD, "overall_score"), values(PAPER_BASELINE, "overall_score"), reps
+        )
+        stride = relative_change(
+            values(PAPER_METHOD, "stride_length_mm"),
+            values(PAPER_BASELINE, "stride_length_mm"),
+            reps,
+        )
         stab_m = estimate(values(PAPER_METHOD, "stability_rate"), reps)
         stab_b = estimate(values(PAPER_BASELINE, "stability_rate"), reps)
         signs = {
@@ -322,13 +398,22 @@ def paper_rows(runs: list[dict[str, Any]], reps: int) -> list[dict[str, Any]]:
             "stride_shorter": bool(stride[0] < 0),
             "stability_higher": bool(stab_m.mean > stab_b.mean),
         }
-        out.append({"task": task, "score_pct": score, "stride_pct": stride,
-                    "stability_method": stab_m, "stability_baseline": stab_b, **signs})
+        out.append(
+            {
+                "task": task,
+                "score_pct": score,
+                "stride_pct": stride,
+                "stability_method": stab_m,
+                "stability_baseline": stab_b,
+                **signs,
+            }
+        )
     return out
 
 
-def probability_of_improvement(runs: list[dict[str, Any]], metric: str, reps: int
-                               ) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+def probability_of_improvement(
+    runs: list[dict[str, Any]], metric: str, reps: int
+) -> tuple[dict[str, float], dict[str, np.ndarray]]:
     """P(MD3QN > baseline) on ``metric`` over the study's tasks, for every other entry."""
     from rliable import library as rly
     from rliable import metrics
@@ -356,8 +441,12 @@ def probability_of_improvement(runs: list[dict[str, Any]], metric: str, reps: in
 # ----------------------------------------------------------------------------- figures
 
 
-def _figures(runs: list[dict[str, Any]], curves: list[dict[str, Any]], out: Path, reps: int,
-             ) -> list[Path]:
+def _figures(
+    runs: list[dict[str, Any]],
+    curves: list[dict[str, Any]],
+    out: Path,
+    reps: int,
+) -> list[Path]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -384,15 +473,24 @@ def _figures(runs: list[dict[str, Any]], curves: list[dict[str, Any]], out: Path
                     continue
 
                 def per_step(x: np.ndarray) -> np.ndarray:
-                    return np.array([metrics.aggregate_mean(x[:, :, i])
-                                     for i in range(x.shape[-1])])
+                    return np.array(
+                        [metrics.aggregate_mean(x[:, :, i]) for i in range(x.shape[-1])]
+                    )
 
                 points, intervals = rly.get_interval_estimates(
-                    {entry: matrix[:, None, :]}, per_step, reps=max(reps // 4, 200),
-                    random_state=_rng())
+                    {entry: matrix[:, None, :]},
+                    per_step,
+                    reps=max(reps // 4, 200),
+                    random_state=_rng(),
+                )
                 line = ax.plot(steps, points[entry], label=entry)[0]
-                ax.fill_between(steps, intervals[entry][0], intervals[entry][1],
-                                color=line.get_color(), alpha=0.2)
+                ax.fill_between(
+                    steps,
+                    intervals[entry][0],
+                    intervals[entry][1],
+                    color=line.get_color(),
+                    alpha=0.2,
+                )
             ax.set_title(task)
             ax.set_xlabel("training steps (foot moves)")
             ax.set_ylabel(METRIC_LABELS[metric])
@@ -402,34 +500,47 @@ def _figures(runs: list[dict[str, Any]], curves: list[dict[str, Any]], out: Path
 
     # rliable's interval-estimate plot: mean and IQM over tasks (stratified bootstrap).
     for metric in ("success_rate", "overall_score", "stride_length_mm"):
-        score_dict = {e: m for e in entries
-                      if len(m := _score_matrix(train, e, tasks, metric)) and
-                      not np.isnan(m).any()}
+        score_dict = {
+            e: m
+            for e in entries
+            if len(m := _score_matrix(train, e, tasks, metric)) and not np.isnan(m).any()
+        }
         if not score_dict:
             continue
 
         def agg(x: np.ndarray) -> np.ndarray:
             return np.array([metrics.aggregate_mean(x), metrics.aggregate_iqm(x)])
 
-        points, intervals = rly.get_interval_estimates(score_dict, agg, reps=reps,
-                                                       random_state=_rng())
+        points, intervals = rly.get_interval_estimates(
+            score_dict, agg, reps=reps, random_state=_rng()
+        )
         fig, _ = plot_utils.plot_interval_estimates(
-            points, intervals, metric_names=["Mean", "IQM"], algorithms=list(score_dict),
-            xlabel=METRIC_LABELS[metric], subfigure_width=3.6, row_height=0.45)
+            points,
+            intervals,
+            metric_names=["Mean", "IQM"],
+            algorithms=list(score_dict),
+            xlabel=METRIC_LABELS[metric],
+            subfigure_width=3.6,
+            row_height=0.45,
+        )
         written.append(_save(fig, out / f"intervals_{metric}.png"))
 
     # Probability of improvement of MD3QN over each other entry (overall score).
     points, intervals = probability_of_improvement(runs, "overall_score", reps)
     if points:
         ax = plot_utils.plot_probability_of_improvement(
-            points, intervals, figsize=(5, 0.5 + 0.45 * len(points)),
-            xlabel="P(MD3QN > baseline), overall score")
+            points,
+            intervals,
+            figsize=(5, 0.5 + 0.45 * len(points)),
+            xlabel="P(MD3QN > baseline), overall score",
+        )
         written.append(_save(ax.figure, out / "probability_of_improvement.png"))
     return written
 
 
-def _curve_matrix(curves: list[dict[str, Any]], entry: str, task: str, metric: str
-                  ) -> tuple[np.ndarray, np.ndarray | None]:
+def _curve_matrix(
+    curves: list[dict[str, Any]], entry: str, task: str, metric: str
+) -> tuple[np.ndarray, np.ndarray | None]:
     """(seeds x evaluations) of ``metric``, cut to the evaluations every seed has."""
     by_seed: dict[int, list[tuple[float, float]]] = {}
     for c in curves:
@@ -457,8 +568,7 @@ def _save(fig: Any, path: Path) -> Path:
 # ----------------------------------------------------------------------------- the page
 
 
-def load_summary(source: Path) -> tuple[list[dict[str, Any]], list[dict[str, Any]],
-                                        dict[str, Any]]:
+def load_summary(source: Path) -> tuple[list[dict[str, Any]], list[dict[str, Any]], dict[str, Any]]:
     """The summary files of a study folder (collected now) or of a summary folder."""
     folder = Path(source)
     if (folder / "runs").is_dir():
@@ -468,11 +578,13 @@ def load_summary(source: Path) -> tuple[list[dict[str, Any]], list[dict[str, Any
         return runs, curves, study
     data = folder / "summary" if (folder / "summary" / "runs.csv").is_file() else folder
     if not (data / "runs.csv").is_file():
-        raise ConfigError(f"{folder}: neither a study folder (runs/) nor summary files "
-                          f"(runs.csv)")
+        raise ConfigError(f"{folder}: neither a study folder (runs/) nor summary files (runs.csv)")
     curves = read_csv(data / "curves.csv") if (data / "curves.csv").is_file() else []
-    study = (json.loads((data / "study.json").read_text(encoding="utf-8"))
-             if (data / "study.json").is_file() else {})
+    study = (
+        json.loads((data / "study.json").read_text(encoding="utf-8"))
+        if (data / "study.json").is_file()
+        else {}
+    )
     return read_csv(data / "runs.csv"), curves, study
 
 
@@ -485,8 +597,9 @@ class ReportFiles:
     figures: list[Path]
 
 
-def build_report(source: Path, markdown: Path | None = None, figures_dir: Path | None = None,
-                 reps: int = 2000) -> ReportFiles:
+def build_report(
+    source: Path, markdown: Path | None = None, figures_dir: Path | None = None, reps: int = 2000
+) -> ReportFiles:
     """Summary files, ``summary.csv``, the Markdown page and the figures (see module doc).
 
     Default outputs: ``<source>/summary/`` (a study folder) or ``source`` itself, the page
@@ -501,8 +614,9 @@ def build_report(source: Path, markdown: Path | None = None, figures_dir: Path |
         if data_dir.resolve() != Path(source).resolve():
             write_csv(data_dir / "runs.csv", runs)
             write_csv(data_dir / "curves.csv", curves)
-            (data_dir / "study.json").write_text(json.dumps(study, indent=2, default=str),
-                                                 encoding="utf-8")
+            (data_dir / "study.json").write_text(
+                json.dumps(study, indent=2, default=str), encoding="utf-8"
+            )
         summary_dir = data_dir
     page = markdown if markdown is not None else summary_dir / "report.md"
     fig_dir = figures_dir if figures_dir is not None else page.with_suffix("")
@@ -516,8 +630,14 @@ def build_report(source: Path, markdown: Path | None = None, figures_dir: Path |
     return ReportFiles(summary_dir, page, figures)
 
 
-def _markdown(runs: list[dict[str, Any]], rows: list[dict[str, Any]], study: dict[str, Any],
-              figures: list[Path], page: Path, reps: int) -> str:
+def _markdown(
+    runs: list[dict[str, Any]],
+    rows: list[dict[str, Any]],
+    study: dict[str, Any],
+    figures: list[Path],
+    page: Path,
+    reps: int,
+) -> str:
     command = " ".join(shlex.quote(p) for p in ["tubeclimb", *sys.argv[1:]])
     meta = study.get("meta", {})
     cfg = study.get("study", {})
@@ -546,53 +666,141 @@ def _markdown(runs: list[dict[str, Any]], rows: list[dict[str, Any]], study: dic
     seeds = {(r["entry"], r["task"]): set() for r in runs}
     for r in runs:
         seeds[(r["entry"], r["task"])].add(r["seed"])
-    metrics = [m for m in METRIC_LABELS if any((e, t, "train", m) in index
-                                               for e in entries for t in tasks)]
+    metrics = [
+        m for m in METRIC_LABELS if any((e, t, "train", m) in index for e in entries for t in tasks)
+    ]
     for task in tasks:
-        lines += [f"## {task}", "", f"Final model on the task's fixed evaluation cases.", ""]
-        table = [[e, str(len(seeds.get((e, task), ())))]
-                 + [_cell(index.get((e, task, "train", m))) for m in metrics]
-                 for e in entries if (e, task) in seeds]
+        lines += [f"## {task}", "", "Final model on the task's fixed evaluation cases.", ""]
+        table = [
+            [e, str(len(seeds.get((e, task), ())))]
+            + [_cell(index.get((e, task, "train", m))) for m in metrics]
+            for e in entries
+            if (e, task) in seeds
+        ]
         lines += _table(["agent", "seeds", *[METRIC_LABELS[m] for m in metrics]], table)
         lines.append("")
-        held = [n for n in _ordered(r["eval"] for r in runs if r["task"] == task)
-                if n != "train"]
+        held = [n for n in _ordered(r["eval"] for r in runs if r["task"] == task) if n != "train"]
         if held:
-            lines += [f"Held-out cases (final model; success rate, then overall score):", ""]
-            header = ["agent"] + [f"{n} {METRIC_LABELS[m]}" for m in HELDOUT_METRICS
-                                  for n in held]
-            table = [[e] + [_cell(index.get((e, task, n, m))) for m in HELDOUT_METRICS
-                            for n in held] for e in entries if (e, task) in seeds]
+            lines += ["Held-out cases (final model; success rate, then overall score):", ""]
+            header = ["agent"] + [f"{n} {METRIC_LABELS[m]}" for m in HELDOUT_METRICS for n in held]
+            table = [
+                [e] + [_cell(index.get((e, task, n, m))) for m in HELDOUT_METRICS for n in held]
+                for e in entries
+                if (e, task) in seeds
+            ]
             lines += _table(header, table) + [""]
     paper = paper_rows(runs, reps)
     if paper:
-        lines += ["## MD3QN against D3QN, as the paper states it", "",
-                  f"Paper: overall score {PAPER_CLAIM['overall_score_pct']:+.2f} %, stride "
-                  f"length {PAPER_CLAIM['stride_length_mm_pct']:+.2f} %, stability rate "
-                  f"{PAPER_CLAIM['stability_rate']:.4f}. Changes: 100 (MD3QN - D3QN) / |D3QN| "
-                  "of the means over seeds, 95 % CI from rliable's independent bootstrap.", ""]
+        lines += [
+            "## MD3QN against D3QN, as the paper states it",
+            "",
+            f"Paper: overall score {PAPER_CLAIM['overall_score_pct']:+.2f} %, stride "
+            f"length {PAPER_CLAIM['stride_length_mm_pct']:+.2f} %, stability rate "
+            f"{PAPER_CLAIM['stability_rate']:.4f}. Changes: 100 (MD3QN - D3QN) / |D3QN| "
+            "of the means over seeds, 95 % CI from rliable's independent bootstrap.",
+            "",
+        ]
         table = []
         for p in paper:
             s, d = p["score_pct"], p["stride_pct"]
-            table.append([
-                p["task"],
-                f"{_fmt(s[0])} % [{_fmt(s[1])}, {_fmt(s[2])}]",
-                f"{_fmt(d[0])} % [{_fmt(d[1])}, {_fmt(d[2])}]",
-                _cell(p["stability_method"].__dict__),
-                _cell(p["stability_baseline"].__dict__),
-                ", ".join(k.replace("_", " ") + (" yes" if p[k] else " no")
-                          for k in ("score_higher", "stride_shorter", "stability_higher")),
-            ])
-        lines += _table(["task", "overall score change", "stride length change",
-                         "stability rate MD3QN", "stability rate D3QN",
-                         "paper's signs reproduced"], table) + [""]
+            table.append(
+                [
+                    p["task"],
+                    f"{_fmt(s[0])} % [{_fmt(s[1])}, {_fmt(s[2])}]",
+                    f"{_fmt(d[0])} % [{_fmt(d[1])}, {_fmt(d[2])}]",
+                    _cell(p["stability_method"].__dict__),
+                    _cell(p["stability_baseline"].__dict__),
+                    ", ".join(
+                        k.replace("_", " ") + (" yes" if p[k] else " no")
+                        for k in ("score_higher", "stride_shorter", "stability_higher")
+                    ),
+                ]
+            )
+        lines += _table(
+            [
+                "task",
+                "overall score change",
+                "stride length change",
+                "stability rate MD3QN",
+                "stability rate D3QN",
+                "paper's signs reproduced",
+            ],
+            table,
+        ) + [""]
+    lines += _runtime(runs, study)
     if figures:
         lines += ["## Figures", ""]
         for fig in figures:
-            rel = fig.resolve().relative_to(page.parent.resolve()) if fig.resolve().is_relative_to(
-                page.parent.resolve()) else fig
+            rel = (
+                fig.resolve().relative_to(page.parent.resolve())
+                if fig.resolve().is_relative_to(page.parent.resolve())
+                else fig
+            )
             lines += [f"![{fig.stem}]({rel.as_posix()})", ""]
     return "\n".join(lines)
+
+
+def _runtime(runs: list[dict[str, Any]], study: dict[str, Any]) -> list[str]:
+    """Measured throughput of this study and what it implies for ``studies/full.yaml``."""
+    from tubeclimb.config.base import PROJECT_ROOT
+
+    train = [
+        r
+        for r in runs
+        if r["eval"] == "train" and not math.isnan(float(r.get("timesteps", math.nan) or math.nan))
+    ]
+    wall = study.get("wall")
+    if not train:
+        return []
+    steps = sum(float(r["timesteps"]) for r in train)
+    seconds = sum(float(r["train_seconds"]) for r in train)
+    rates = [
+        float(r["steps_per_second"])
+        for r in train
+        if not math.isnan(float(r.get("steps_per_second", math.nan)))
+    ]
+    rate = float(np.median(rates)) if rates else math.nan
+    overhead = max(seconds / len(train) - steps / len(train) / rate, 0.0) if rates else 0.0
+    lines = [
+        "## Run time",
+        "",
+        f"- training: {len(train)} runs, {steps:.0f} env steps in {seconds:.0f} s of worker "
+        f"time; steady rate (monitor CSV, median over runs) {rate:.1f} env steps/s per "
+        f"worker with periodic evaluations, plus about {overhead:.0f} s of start-up per run",
+    ]
+    per_run = math.nan
+    if wall and wall.get("runs"):
+        per_hour = wall["runs"] * 3600.0 / wall["seconds"]
+        per_run = wall["seconds"] * (wall.get("workers") or 1) / wall["runs"]
+        lines.append(
+            f"- this study: {wall['runs']} runs in {wall['seconds'] / 60:.1f} min with "
+            f"{wall['workers']} {wall['backend']} worker(s): {per_hour:.1f} runs/hour "
+            f"(training and held-out evaluations)"
+        )
+    full = PROJECT_ROOT / "studies" / "full.yaml"
+    if full.is_file() and not math.isnan(rate):
+        from tubeclimb.config.base import load_yaml
+
+        cfg = load_yaml(full)
+        n_learned = sum(1 for a in cfg["agents"] if not (isinstance(a, dict) and "planner" in a))
+        n_runs = n_learned * len(cfg["tasks"]) * len(cfg["seeds"])
+        budget = float((cfg.get("budgets") or {}).get("default") or 80000)
+        hours = n_runs * (budget / rate + overhead) / 3600.0
+        lines += [
+            f"- studies/full.yaml: {n_runs} learned runs x {budget:.0f} steps = "
+            f"{n_runs * budget / 1e6:.1f} M env steps: about {hours:.0f} worker-hours at the "
+            f"rate above (held-out evaluations extra; planners not counted)",
+            f"- on this machine (2 workers): about {hours / 2:.0f} h; on a Ray cluster of N "
+            f"nodes with c CPUs each (`--backend ray --address ADDR`): about "
+            f"{hours:.0f} / (N c) h, e.g. {hours / 16:.1f} h on 4 nodes x 4 CPUs, as long as "
+            f"N c <= {n_runs} (one run per CPU)",
+        ]
+        if not math.isnan(per_run):
+            lines.append(
+                f"- a run of this study took {per_run:.0f} s of worker time; the "
+                "worker-hours above assume the per-step rate holds for 80 000-step runs"
+            )
+    return lines + [""]
 
 
 def _rliable_version() -> str:
@@ -601,8 +809,9 @@ def _rliable_version() -> str:
     return version("rliable")
 
 
-def main_report(source: Path, markdown: Path | None, reps: int,
-                echo: Callable[[str], None] = print) -> ReportFiles:
+def main_report(
+    source: Path, markdown: Path | None, reps: int, echo: Callable[[str], None] = print
+) -> ReportFiles:
     """What ``tubeclimb report`` does, then the paths it wrote."""
     files = build_report(source, markdown, reps=reps)
     echo(f"summary: {files.summary_dir}/ (runs.csv, curves.csv, summary.csv, study.json)")

@@ -127,13 +127,13 @@ class StudyConfig(StrictModel):
 
     def entries(self) -> list[AgentEntry]:
         out = [AgentEntry(name=a) if isinstance(a, str) else a for a in self.agents]
-        return [AgentEntry(name=e.name, planner=e.name) if _is_bare_planner(e) else e
-                for e in out]
+        return [AgentEntry(name=e.name, planner=e.name) if _is_bare_planner(e) else e for e in out]
 
 
 def _is_bare_planner(entry: AgentEntry) -> bool:
-    return entry.agent is None and entry.planner is None and not entry.set and (
-        entry.name in PLANNERS)
+    return (
+        entry.agent is None and entry.planner is None and not entry.set and (entry.name in PLANNERS)
+    )
 
 
 # ----------------------------------------------------------------------------- plan
@@ -271,21 +271,23 @@ def plan_study(path: str | Path, folder: Path | None = None) -> StudyPlan:
 
                     agent = entry.agent or entry.name
                     run_dir = root / agent_path(agent).stem / f"{target.name}_{seed}"
-                runs.append(RunSpec(
-                    entry=entry.name,
-                    agent=agent,
-                    planner=entry.planner,
-                    task=task,
-                    seed=seed,
-                    timesteps=study.budgets.timesteps(entry.name, task),
-                    overrides=[] if entry.planner else _overrides(study.set, entry.set),
-                    run_dir=str(run_dir),
-                    runs_root=str(root),
-                    cache_root=str(runs_dir()),
-                    heldout=derived,
-                    heldout_episodes=study.heldout.episodes,
-                    eval_episodes=study.eval_episodes,
-                ))
+                runs.append(
+                    RunSpec(
+                        entry=entry.name,
+                        agent=agent,
+                        planner=entry.planner,
+                        task=task,
+                        seed=seed,
+                        timesteps=study.budgets.timesteps(entry.name, task),
+                        overrides=[] if entry.planner else _overrides(study.set, entry.set),
+                        run_dir=str(run_dir),
+                        runs_root=str(root),
+                        cache_root=str(runs_dir()),
+                        heldout=derived,
+                        heldout_episodes=study.heldout.episodes,
+                        eval_episodes=study.eval_episodes,
+                    )
+                )
     return StudyPlan(study, out, runs)
 
 
@@ -428,9 +430,7 @@ def _execute(spec: RunSpec) -> str:
     if spec.planner is not None:
         return _execute_planner(spec, run_dir)
     train_seconds = 0.0
-    action = {"new": "train", "restart": "train", "resume": "resume", "evaluate": "evaluate"}[
-        state
-    ]
+    action = {"new": "train", "restart": "train", "resume": "resume", "evaluate": "evaluate"}[state]
     if state != "evaluate":
         train_seconds = _train(spec, resume=state == "resume", overwrite=state == "restart")
     else:
@@ -492,8 +492,9 @@ def _evaluate_all(spec: RunSpec, run_dir: Path) -> dict[str, Any]:
     out: dict[str, Any] = {"train_task": {"env": main.env_name, "metrics": main.summary}}
     for task in spec.heldout:
         try:
-            result = evaluate_run(run_dir, episodes=_episodes(task, spec.heldout_episodes),
-                                  which="final", env=task)
+            result = evaluate_run(
+                run_dir, episodes=_episodes(task, spec.heldout_episodes), which="final", env=task
+            )
         except ConfigError as exc:
             out[Path(task).stem] = {"error": " ".join(str(exc).split())}
             continue
@@ -527,10 +528,13 @@ def _execute_planner(spec: RunSpec, run_dir: Path) -> str:
         summary = {"env": result.env_name, "metrics": result.summary}
         evaluations[key if key == "train_task" else result.env_name] = summary
         stem = "evaluation" if key == "train_task" else f"evaluation_{result.env_name}"
-        _write_json(run_dir / f"{stem}.json", {**summary, "planner": spec.planner,
-                                               "definitions": METRICS})
-    _write_json(run_dir / MARKER, {**asdict(spec), "action": "plan", "train_seconds": 0.0,
-                                   "evaluations": evaluations})
+        _write_json(
+            run_dir / f"{stem}.json", {**summary, "planner": spec.planner, "definitions": METRICS}
+        )
+    _write_json(
+        run_dir / MARKER,
+        {**asdict(spec), "action": "plan", "train_seconds": 0.0, "evaluations": evaluations},
+    )
     return "plan"
 
 
@@ -555,8 +559,9 @@ def _worker_init() -> None:
     th.set_num_threads(1)
 
 
-def run_local(specs: list[RunSpec], workers: int, on_event: Callable[..., None],
-              runner: Runner = execute_run) -> list[RunOutcome]:
+def run_local(
+    specs: list[RunSpec], workers: int, on_event: Callable[..., None], runner: Runner = execute_run
+) -> list[RunOutcome]:
     """The runs in a process pool of ``workers`` (spawned: no forked torch state)."""
     import multiprocessing
 
@@ -586,8 +591,13 @@ def run_local(specs: list[RunSpec], workers: int, on_event: Callable[..., None],
     return outcomes
 
 
-def run_ray(specs: list[RunSpec], workers: int, address: str | None,
-            on_event: Callable[..., None], runner: Runner = execute_run) -> list[RunOutcome]:
+def run_ray(
+    specs: list[RunSpec],
+    workers: int,
+    address: str | None,
+    on_event: Callable[..., None],
+    runner: Runner = execute_run,
+) -> list[RunOutcome]:
     """The same runs as Ray tasks (one CPU each) on a local Ray or the cluster at ``address``.
 
     A Ray already initialised by the caller (a test, a notebook) is used as it is.
@@ -607,9 +617,11 @@ def run_ray(specs: list[RunSpec], workers: int, address: str | None,
     try:
         pending = {}
         for spec in specs:
-            pending[remote.options(runtime_env={"env_vars": {"OMP_NUM_THREADS": "1",
-                                                             "MKL_NUM_THREADS": "1"}}
-                                   ).remote(spec)] = spec
+            pending[
+                remote.options(
+                    runtime_env={"env_vars": {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}}
+                ).remote(spec)
+            ] = spec
             on_event("start", spec)
         while pending:
             done, _ = ray.wait(list(pending), num_returns=1)
@@ -638,8 +650,14 @@ class Progress:
     def __init__(self, total: int, skipped: int, enabled: bool = True) -> None:
         from tqdm import tqdm
 
-        self.bar = tqdm(total=total, initial=skipped, unit="run", disable=not enabled,
-                        file=sys.stderr, dynamic_ncols=True)
+        self.bar = tqdm(
+            total=total,
+            initial=skipped,
+            unit="run",
+            disable=not enabled,
+            file=sys.stderr,
+            dynamic_ncols=True,
+        )
         self.current: list[str] = []
 
     def __call__(self, event: str, spec: RunSpec, outcome: RunOutcome | None = None) -> None:
@@ -694,10 +712,15 @@ def run_study(
             raise ConfigError(f"--backend {backend}: must be local or ray")
     finally:
         bar.close()
-    _write_json(plan.folder / "outcomes.json", {
-        "backend": backend, "workers": workers, "skipped": skipped,
-        "outcomes": [asdict(o) for o in outcomes],
-    })
+    _write_json(
+        plan.folder / "outcomes.json",
+        {
+            "backend": backend,
+            "workers": workers,
+            "skipped": skipped,
+            "outcomes": [asdict(o) for o in outcomes],
+        },
+    )
     return StudyResult(plan.folder, outcomes, skipped)
 
 
