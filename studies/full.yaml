@@ -10,7 +10,7 @@ agents:
   - dueling_dqn
   - d3qn                                           # MD3QN without masks (the paper's baseline)
   - md3qn
-  - {name: md3qn_shared, agent: md3qn, set: {per_leg: false}}   # one network for all legs
+  - {name: md3qn_shared, agent: md3qn, set: {per_leg: false, leg_batches: false}}  # one network
   - maskable_ppo
   - {name: exact, planner: exact}
   - {name: greedy, planner: greedy}

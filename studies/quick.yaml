@@ -10,7 +10,7 @@ agents:
   - {name: dqn, set: &fast {epsilon_decay: 0.999, learning_starts: 300, learning_rate: 2.0e-3}}
   - {name: d3qn, set: *fast}
   - {name: md3qn, set: *fast}
-  - {name: md3qn_shared, agent: md3qn, set: {<<: *fast, per_leg: false}}
+  - {name: md3qn_shared, agent: md3qn, set: {<<: *fast, per_leg: false, leg_batches: false}}
   - {name: maskable_ppo, set: {n_steps: 256}}
 tasks: [tiny]
 seeds: [0, 1, 2]
