@@ -773,9 +773,10 @@ def _runtime(runs: list[dict[str, Any]], study: dict[str, Any]) -> list[str]:
         per_hour = wall["runs"] * 3600.0 / wall["seconds"]
         per_run = wall["seconds"] * (wall.get("workers") or 1) / wall["runs"]
         lines.append(
-            f"- this study: {wall['runs']} runs in {wall['seconds'] / 60:.1f} min with "
+            f"- the last `tubeclimb ablate` of this study ran {wall['runs']} runs "
+            f"({wall['skipped']} already finished) in {wall['seconds'] / 60:.1f} min with "
             f"{wall['workers']} {wall['backend']} worker(s): {per_hour:.1f} runs/hour "
-            f"(training and held-out evaluations)"
+            "(training and held-out evaluations)"
         )
     full = PROJECT_ROOT / "studies" / "full.yaml"
     if full.is_file() and not math.isnan(rate):
