@@ -522,7 +522,7 @@ def _figures(
             xlabel=METRIC_LABELS[metric],
             subfigure_width=3.6,
             row_height=0.45,
-            xlabel_y_coordinate=-0.08 - 0.5 / len(score_dict),
+            xlabel_y_coordinate=-0.1 - 0.9 / len(score_dict),
         )
         written.append(_save(fig, out / f"intervals_{metric}.png"))
 
