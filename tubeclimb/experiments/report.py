@@ -160,6 +160,8 @@ def collect(study_dir: Path) -> tuple[list[dict[str, Any]], list[dict[str, Any]]
             "workers": info.get("workers"),
             "backend": info.get("backend"),
             "skipped": len(info.get("skipped", [])),
+            "load": info.get("load_average_1min"),
+            "cpus": info.get("cpus"),
         }
     return runs, curves, study
 
@@ -779,6 +781,11 @@ def _runtime(runs: list[dict[str, Any]], study: dict[str, Any]) -> list[str]:
             f"{wall['workers']} {wall['backend']} worker(s): {per_hour:.1f} runs/hour "
             "(training and held-out evaluations)"
         )
+        if wall.get("load"):
+            lines.append(
+                f"- 1-minute load average at its start and end: {wall['load'][0]:.1f}, "
+                f"{wall['load'][1]:.1f} on {wall.get('cpus')} CPUs (a shared machine)"
+            )
     full = PROJECT_ROOT / "studies" / "full.yaml"
     if full.is_file() and not math.isnan(rate):
         from tubeclimb.config.base import load_yaml

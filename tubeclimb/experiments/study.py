@@ -292,11 +292,16 @@ def plan_study(path: str | Path, folder: Path | None = None) -> StudyPlan:
 
 
 def _write_study_files(out: Path, study: StudyConfig) -> None:
-    """What reproducing the study needs: the resolved YAML, the command and the commit."""
-    from tubeclimb.experiments.run_dir import run_metadata
-
+    """What reproducing the study needs: the resolved YAML (command and commit: below)."""
     text = yaml.safe_dump(study.model_dump(mode="json"), sort_keys=False)
     (out / "study.yml").write_text(text, encoding="utf-8")
+
+
+def _write_attempt_files(out: Path) -> None:
+    """The command and commit of the attempt that runs something (an attempt that finds
+    every run finished leaves those of the attempt that did the work)."""
+    from tubeclimb.experiments.run_dir import run_metadata
+
     command = " ".join(shlex.quote(p) for p in ["tubeclimb", *sys.argv[1:]])
     (out / "command.txt").write_text(command + "\n", encoding="utf-8")
     meta = run_metadata(0)
@@ -602,6 +607,8 @@ def run_ray(
 
     A Ray already initialised by the caller (a test, a notebook) is used as it is.
     """
+    if not specs:
+        return []  # nothing to run: no Ray to start
     try:
         import ray
     except ImportError:
@@ -703,6 +710,9 @@ def run_study(
     todo = [s for s in plan.runs if run_state(Path(s.run_dir)) != "finished"]
     skipped = [s.label for s in plan.runs if s not in todo]
     bar = Progress(len(plan.runs), len(skipped), progress)
+    load_start = os.getloadavg()[0]  # the machine is shared: timings mean little without it
+    if todo:
+        _write_attempt_files(plan.folder)
     try:
         if backend == "ray":
             outcomes = run_ray(todo, workers, address, bar, runner)
@@ -712,6 +722,8 @@ def run_study(
             raise ConfigError(f"--backend {backend}: must be local or ray")
     finally:
         bar.close()
+    if not todo:
+        return StudyResult(plan.folder, outcomes, skipped)
     _write_json(
         plan.folder / "outcomes.json",
         {
@@ -719,6 +731,8 @@ def run_study(
             "workers": workers,
             "skipped": skipped,
             "outcomes": [asdict(o) for o in outcomes],
+            "load_average_1min": [load_start, os.getloadavg()[0]],
+            "cpus": os.cpu_count(),
         },
     )
     return StudyResult(plan.folder, outcomes, skipped)
