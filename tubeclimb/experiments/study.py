@@ -500,8 +500,8 @@ def _evaluate_all(spec: RunSpec, run_dir: Path) -> dict[str, Any]:
             result = evaluate_run(
                 run_dir, episodes=_episodes(task, spec.heldout_episodes), which="final", env=task
             )
-        except ConfigError as exc:
-            out[Path(task).stem] = {"error": " ".join(str(exc).split())}
+        except Exception as exc:  # e.g. another lattice's action count: recorded, not scored
+            out[Path(task).stem] = {"error": f"{type(exc).__name__}: {' '.join(str(exc).split())}"}
             continue
         out[result.env_name] = {"env": result.env_name, "metrics": result.summary}
     return out
