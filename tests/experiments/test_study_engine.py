@@ -33,8 +33,11 @@ def test_restarting_a_finished_study_runs_nothing(
     marker = json.loads((run / MARKER).read_text())
     assert marker["evaluations"]["train_task"]["metrics"]["success_rate"] >= 0.0
     assert (run / "final_model.zip").is_file() and (run / "evaluation.json").is_file()
+    meta = (out / "meta.yml").read_text()
+    assert "git_commit" in meta and (out / "command.txt").is_file()
     second = run_study(study, out, progress=False)
     assert len(spy.calls) == 1  # no new training
+    assert (out / "meta.yml").read_text() == meta  # the attempt that did the work
     assert second.outcomes == [] and second.skipped == ["md3qn/tiny_0"]
 
 
@@ -95,4 +98,3 @@ def test_heldout_tasks_are_written_into_the_study_folder(root: Path, tmp_path: P
     assert [r.label for r in plan.runs] == ["md3qn/tiny_0", "md3qn/tiny_1"]
     assert all(len(r.heldout) == 3 for r in plan.runs)
     assert (tmp_path / "study" / "study.yml").is_file()
-    assert (tmp_path / "study" / "meta.yml").is_file()

@@ -218,7 +218,11 @@ class Estimate:
 
 
 def _rng(seed: int = 0) -> np.random.RandomState:
+    """The bootstrap's generator. rliable's independent bootstrap (two groups of runs) draws
+    from numpy's global generator whatever ``random_state`` says, so that one is seeded too:
+    the same summary files give the same intervals."""
     _quiet_arch()
+    np.random.seed(seed)
     return np.random.RandomState(seed)
 
 
