@@ -156,11 +156,15 @@ def _ablate(args: argparse.Namespace) -> int:
 
     result = run_study(args.study, args.out, workers=args.workers, backend=args.backend,
                        address=args.address, progress=not args.no_progress)
-    done = len(result.outcomes) - len(result.failed)
+    done = sum(1 for o in result.outcomes if o.status == "done")
     print(f"study folder: {result.folder}; {done} runs done, {len(result.skipped)} already "
           f"finished, {len(result.failed)} failed")
     for outcome in result.failed:
         print(f"tubeclimb: failed: {outcome.label}: {outcome.error}", file=sys.stderr)
+    if result.interrupted:
+        print("tubeclimb: study interrupted (checkpoints saved); run the same command again to "
+              "resume it", file=sys.stderr)
+        return 130
     return 1 if result.failed else 0
 
 

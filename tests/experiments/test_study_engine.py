@@ -11,7 +11,15 @@ from study_helpers import TrainSpy, write_study
 
 import tubeclimb.experiments.train as train_module
 from tubeclimb.config.base import ConfigError
-from tubeclimb.experiments.study import MARKER, load_study, plan_study, run_state, run_study
+from tubeclimb.experiments.study import (
+    MARKER,
+    RunOutcome,
+    RunSpec,
+    load_study,
+    plan_study,
+    run_state,
+    run_study,
+)
 
 
 @pytest.fixture
@@ -98,3 +106,17 @@ def test_heldout_tasks_are_written_into_the_study_folder(root: Path, tmp_path: P
     assert [r.label for r in plan.runs] == ["md3qn/tiny_0", "md3qn/tiny_1"]
     assert all(len(r.heldout) == 3 for r in plan.runs)
     assert (tmp_path / "study" / "study.yml").is_file()
+
+
+def test_an_interrupted_run_stops_the_study(root: Path, tmp_path: Path) -> None:
+    # Ctrl-C during the first of three runs (executed in this process): the run reports it
+    # was interrupted (its checkpoint saved) and the study starts no further run.
+    study = write_study(tmp_path, seeds=[0, 1, 2], timesteps=60)
+    started: list[str] = []
+
+    def runner(spec: RunSpec) -> RunOutcome:
+        started.append(spec.label)
+        return RunOutcome(spec.label, "interrupted", error="SIGINT: checkpoint saved")
+
+    result = run_study(study, tmp_path / "study", progress=False, runner=runner)
+    assert started == ["md3qn/tiny_0"] and result.interrupted

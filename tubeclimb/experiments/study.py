@@ -386,7 +386,7 @@ class RunOutcome:
     """What a worker reports back (the run folder holds the details)."""
 
     label: str
-    status: str  # "done", "skipped" or "failed"
+    status: str  # "done", "failed" or "interrupted" (Ctrl-C / SIGTERM, checkpoint saved)
     action: str = ""  # "train", "resume", "evaluate" (training already finished), "plan"
     seconds: float = 0.0
     error: str = ""
@@ -413,12 +413,16 @@ def execute_run(spec: RunSpec) -> RunOutcome:
     os.environ["TUBECLIMB_RUNS"] = spec.cache_root
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     start = time.perf_counter()
+    from tubeclimb.experiments.train import TrainingInterrupted
+
     try:
         import torch as th
 
         th.set_num_threads(1)
         action = _execute(spec)
         return RunOutcome(spec.label, "done", action, time.perf_counter() - start)
+    except TrainingInterrupted as exc:  # the checkpoint is saved; the study stops here
+        return RunOutcome(spec.label, "interrupted", "", time.perf_counter() - start, str(exc))
     except Exception as exc:  # a worker reports; the study goes on with the other runs
         text = " ".join(str(exc).split()) or type(exc).__name__
         log = Path(spec.run_dir)
@@ -577,6 +581,8 @@ def run_local(
             outcome = runner(spec)
             outcomes.append(outcome)
             on_event("end", spec, outcome)
+            if outcome.status == "interrupted":
+                break
         return outcomes
     context = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(workers, mp_context=context, initializer=_worker_init) as pool:
@@ -593,6 +599,8 @@ def run_local(
                 outcome = future.result()
                 outcomes.append(outcome)
                 on_event("end", spec, outcome)
+                if outcome.status == "interrupted":
+                    queue.clear()  # let the running ones save and stop; start no new run
     return outcomes
 
 
@@ -692,6 +700,10 @@ class StudyResult:
     @property
     def failed(self) -> list[RunOutcome]:
         return [o for o in self.outcomes if o.status == "failed"]
+
+    @property
+    def interrupted(self) -> bool:
+        return any(o.status == "interrupted" for o in self.outcomes)
 
 
 def run_study(
