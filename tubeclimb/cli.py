@@ -11,6 +11,8 @@ naming the leg when the path cannot be followed; nothing is written then)
 ``tubeclimb tune --agent maskable_ppo --env square_patch --trials N --timesteps T
 [--study-dir DIR] [--seed S] [--write-doc docs/tuning.md]`` (:mod:`tubeclimb.experiments.tune`)
 ``tubeclimb evaluate --planner exact|greedy --env square_patch [--episodes N]``
+``tubeclimb ablate studies/full.yaml [--workers N] [--backend local|ray] [--address ADDR]``
+``tubeclimb report runs/studies/full [--markdown docs/results.md]``
 
 A mistake in the input (unknown agent or key, bad value, missing run folder, a damaged model
 or checkpoint, an environment the agent cannot use) prints one line to stderr and exits with
@@ -99,7 +101,23 @@ def build_parser() -> argparse.ArgumentParser:
                       help="a config value of every trial (the search space's come after)")
     tune.add_argument("--write-doc", type=Path, metavar="MARKDOWN",
                       help="also put the trials table into this document")
+    _add_study_commands(commands)
     return parser
+
+
+def _add_study_commands(commands: argparse._SubParsersAction) -> None:
+    """``ablate`` and ``report`` (:mod:`tubeclimb.experiments.study`, ``.report``)."""
+    ablate = commands.add_parser("ablate", help="run a study: agents x tasks x seeds")
+    ablate.add_argument("study", metavar="STUDY.yaml", help="studies/<name>.yaml or a path")
+    ablate.add_argument("--out", type=Path, help="study folder (default: runs/studies/<name>)")
+    ablate.add_argument("--workers", type=int, default=1, help="parallel runs (default 1)")
+    ablate.add_argument("--backend", default="local", choices=["local", "ray"])
+    ablate.add_argument("--address", help="Ray cluster address (default: a local Ray)")
+    ablate.add_argument("--no-progress", action="store_true", help="no progress bar")
+    report = commands.add_parser("report", help="tables and figures of a study folder")
+    report.add_argument("study_dir", type=Path, metavar="STUDY_DIR")
+    report.add_argument("--markdown", type=Path, help="page to write (figures beside it)")
+    report.add_argument("--reps", type=int, default=2000, help="bootstrap resamples")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -114,6 +132,10 @@ def main(argv: list[str] | None = None) -> int:
             return _plan(args)
         if args.command == "tune":
             return _tune(args)
+        if args.command == "ablate":
+            return _ablate(args)
+        if args.command == "report":
+            return _report(args)
         return _evaluate(args)
     except ConfigError as exc:
         print(f"tubeclimb: error: {_one_line(str(exc))}", file=sys.stderr)
@@ -217,6 +239,29 @@ def _tune(args: argparse.Namespace) -> int:
     if args.write_doc is not None:
         write_doc_table(args.write_doc, records)
         print(f"wrote the trials table into {args.write_doc}")
+def _ablate(args: argparse.Namespace) -> int:
+    from tubeclimb.experiments.study import run_study
+
+    result = run_study(args.study, args.out, workers=args.workers, backend=args.backend,
+                       address=args.address, progress=not args.no_progress)
+    done = sum(1 for o in result.outcomes if o.status == "done")
+    print(f"study folder: {result.folder}; {done} runs done, {len(result.skipped)} already "
+          f"finished, {len(result.failed)} failed")
+    for outcome in result.failed:
+        print(f"tubeclimb: failed: {outcome.label}: {outcome.error}", file=sys.stderr)
+    if result.interrupted:
+        print("tubeclimb: study interrupted (checkpoints saved); run the same command again to "
+              "resume it", file=sys.stderr)
+        return 130
+    return 1 if result.failed else 0
+
+
+def _report(args: argparse.Namespace) -> int:
+    from tubeclimb.experiments.report import main_report
+
+    if args.reps < 100:
+        raise ConfigError(f"--reps {args.reps}: at least 100 bootstrap resamples")
+    main_report(args.study_dir, args.markdown, args.reps)
     return 0
 
 
