@@ -37,7 +37,7 @@ sb3-suite: $(STAMP)  ## SB3's own DQN tests (from its sdist, cached under runs/)
 
 train: $(STAMP)  ## train MD3QN on the default square training plate, then print its metric table
 	$(BIN)/tubeclimb train --agent $(AGENT) --env $(ENV) --seed $(SEED) $(ARGS)
-	$(BIN)/tubeclimb evaluate "$${TUBECLIMB_RUNS:-runs}/$(AGENT)/$(ENV)_$(SEED)"
+	$(BIN)/tubeclimb evaluate --no-gap "$${TUBECLIMB_RUNS:-runs}/$(AGENT)/$(ENV)_$(SEED)"
 
 ablate: $(STAMP)  ## run a study (STUDY=studies/full.yaml) in WORKERS processes; ARGS="--backend ray"
 	$(BIN)/tubeclimb ablate $(STUDY) --workers $(WORKERS) $(ARGS)

@@ -70,6 +70,11 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--episodes", type=int, help="number of fixed cases (default: all)")
     evaluate.add_argument("--model", default="best", choices=["best", "final", "last"])
     evaluate.add_argument("--env", help="evaluate on another task (same action count)")
+    evaluate.add_argument(
+        "--no-gap", action="store_true",
+        help="skip the optimality gap (the exact optimum of each case: minutes the first time "
+        "on a task, then cached under runs/cache/optima/)",
+    )
 
     check = commands.add_parser("validate", help="replay a plan JSON in PyBullet and check it")
     check.add_argument("plan", type=Path, metavar="PLAN.json")
@@ -200,7 +205,10 @@ def _evaluate(args: argparse.Namespace) -> int:
         return 0
     if args.run_dir is None:
         raise ConfigError("evaluate needs RUN_DIR (or --planner exact|greedy --env TASK)")
-    result = evaluate_run(args.run_dir, episodes=args.episodes, which=args.model, env=args.env)
+    result = evaluate_run(
+        args.run_dir, episodes=args.episodes, which=args.model, env=args.env,
+        optimality=not args.no_gap,
+    )
     title = (
         f"{args.run_dir} ({args.model} model) on {result.env_name}, {len(result.episodes)} episodes"
     )
@@ -221,6 +229,8 @@ def _plan(args: argparse.Namespace) -> int:
 
     return plan_command(args.plate, args.path, args.out, plugging=args.plugging,
                         policy=args.policy, png=args.png, gif=args.gif)
+
+
 def _tune(args: argparse.Namespace) -> int:
     from tubeclimb.experiments.tune import (
         best_trial,
@@ -239,6 +249,9 @@ def _tune(args: argparse.Namespace) -> int:
     if args.write_doc is not None:
         write_doc_table(args.write_doc, records)
         print(f"wrote the trials table into {args.write_doc}")
+    return 0
+
+
 def _ablate(args: argparse.Namespace) -> int:
     from tubeclimb.experiments.study import run_study
 

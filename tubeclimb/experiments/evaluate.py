@@ -131,7 +131,7 @@ def _evaluate(
         eval_env, n_eval_episodes=count, callback=record, use_masking=masked, warn=False
     )
     if n_cases and optimality:  # row i played fixed case i % n_cases (FixedEpisodes, one env)
-        task_env = eval_env.envs[0].unwrapped
+        task_env = eval_env.envs[0].unwrapped  # type: ignore[attr-defined]  # a DummyVecEnv
         cases = task_env.evaluation_episodes()
         add_gaps(rows, exact_optima(task_env, [cases[i % n_cases] for i in range(len(rows))]))
     result = Evaluation(summarize(rows), rows, model_file, target.name)
@@ -210,12 +210,11 @@ def evaluate_planner(
     count = len(cases) if episodes is None else episodes
     if not 0 < count <= len(cases):
         raise ConfigError(f"--episodes {count}: {target.name} has {len(cases)} fixed cases")
-    budgets = {
-        "node_budget": search.NODE_BUDGET if node_budget is None else node_budget,
-        "time_budget": search.TIME_BUDGET_S if time_budget is None else time_budget,
-    }
     specs = cases[:count]
-    optima = exact_optima(env, specs, **budgets)
+    nodes = search.NODE_BUDGET if node_budget is None else int(node_budget)
+    seconds = search.TIME_BUDGET_S if time_budget is None else float(time_budget)
+    budgets = {"node_budget": nodes, "time_budget": seconds}
+    optima = exact_optima(env, specs, node_budget=nodes, time_budget=seconds)
     rows = []
     for index, (spec, opt) in enumerate(zip(specs, optima, strict=True)):
         if name == "exact":

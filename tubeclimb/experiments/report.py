@@ -62,7 +62,8 @@ SUMMARY_FILES = ("runs.csv", "curves.csv", "study.json")
 
 
 def steps_to_success(
-    timesteps: Sequence[float], success: Sequence[float], level: float = 0.95
+    timesteps: Sequence[float] | np.ndarray, success: Sequence[float] | np.ndarray,
+    level: float = 0.95,
 ) -> float:
     """First evaluation step whose success rate reached ``level`` (NaN if none did)."""
     for step, rate in zip(timesteps, success, strict=True):
@@ -670,7 +671,7 @@ def _markdown(
     index = {(r["entry"], r["task"], r["eval"], r["metric"]): r for r in rows}
     entries = _ordered(r["entry"] for r in runs)
     tasks = _ordered(r["task"] for r in runs)
-    seeds = {(r["entry"], r["task"]): set() for r in runs}
+    seeds: dict[tuple[Any, Any], set[Any]] = {(r["entry"], r["task"]): set() for r in runs}
     for r in runs:
         seeds[(r["entry"], r["task"])].add(r["seed"])
     metrics = [
