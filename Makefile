@@ -60,6 +60,7 @@ tensorboard: $(STAMP)  ## serve runs/ on http://127.0.0.1:6006
 
 lint: $(STAMP)
 	$(BIN)/ruff check tubeclimb tests bench
+	$(BIN)/ruff format --check tubeclimb tests bench
 
 typecheck: $(STAMP)  ## mypy over tubeclimb/ (settings in pyproject.toml)
 	$(BIN)/mypy tubeclimb

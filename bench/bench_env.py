@@ -73,8 +73,7 @@ def main() -> None:
     results["episodes_per_repeat"] = eps / len(seeds)
     env.oracle.hits = env.oracle.misses = 0
     results["memo_warm_steps_per_s"], _ = median_rate(env, 1500, seeds)
-    results["memo_warm_hit_rate"] = env.oracle.hits / max(
-        env.oracle.hits + env.oracle.misses, 1)
+    results["memo_warm_hit_rate"] = env.oracle.hits / max(env.oracle.hits + env.oracle.misses, 1)
     results["memo_entries"] = len(env.oracle.memo)
 
     cold = TubeClimbEnv(mask_cache=False)
@@ -83,7 +82,8 @@ def main() -> None:
     pb = TubeClimbEnv(verify_with_pybullet=True, mask_cache=False)
     results["pybullet_steps_per_s"], _ = median_rate(pb, 60, seeds)
     results["pybullet_over_no_memo"] = (
-        results["pybullet_steps_per_s"] / results["no_memo_steps_per_s"])  # type: ignore[operator]
+        results["pybullet_steps_per_s"] / results["no_memo_steps_per_s"]
+    )  # type: ignore[operator]
     results["target_steps_per_s"] = 5000
     write_report("env", results)
 

@@ -45,8 +45,9 @@ def main() -> None:
     t_cvx = median_time(with_cvxpy, repeats=5, number=40)
     t_kkt_batch = median_time(lambda: desired_base_position(dest, lo, hi), repeats=7, number=50)
 
-    planner = BaseMotionPlanner(margin=5.0, search_radius=15.0, search_step=2.5,
-                                trajectory_step=2.5)
+    planner = BaseMotionPlanner(
+        margin=5.0, search_radius=15.0, search_step=2.5, trajectory_step=2.5
+    )
     yaw = 0.3
     nominal = np.array([[60.0, 50.0], [60.0, -50.0], [-60.0, -50.0]])
     feet = rotate_from_heading(nominal, yaw)
@@ -66,15 +67,18 @@ def main() -> None:
     def everywhere_batch(p: np.ndarray, idx: np.ndarray) -> np.ndarray:
         return np.ones(p.shape[:2], dtype=bool)
 
-    t_plan = median_time(lambda: planner.plan(base, yaw, stances[0], goal, disk),
-                         repeats=7, number=100)
+    t_plan = median_time(
+        lambda: planner.plan(base, yaw, stances[0], goal, disk), repeats=7, number=100
+    )
     t_plan_loop = median_time(
         lambda: [planner.plan(base, yaw, s, goal, disk) for s in stances], repeats=5, number=3
     )
-    t_batch = median_time(lambda: planner.plan_batch(base, yaw, stances, goal, disk_batch),
-                          repeats=7, number=20)
+    t_batch = median_time(
+        lambda: planner.plan_batch(base, yaw, stances, goal, disk_batch), repeats=7, number=20
+    )
     t_batch_easy = median_time(
-        lambda: planner.plan_batch(base, yaw, stances, goal, everywhere_batch), repeats=7,
+        lambda: planner.plan_batch(base, yaw, stances, goal, everywhere_batch),
+        repeats=7,
         number=20,
     )
     batch = planner.plan_batch(base, yaw, stances, goal, disk_batch)

@@ -53,17 +53,24 @@ def query(plate: TubePlate, what: str) -> Callable[[], None]:
     def is_free_batch() -> None:
         plate.is_free(ij)
 
-    return {"holes_within": holes_within, "nearest_hole": nearest_hole,
-            "is_free_batch": is_free_batch}[what]
+    return {
+        "holes_within": holes_within,
+        "nearest_hole": nearest_hole,
+        "is_free_batch": is_free_batch,
+    }[what]
 
 
 def main() -> dict[str, float | int | str]:
     start = time.perf_counter()
     plates = {"patch": load_plate(PATCH), "full": load_plate(FULL)}
     results: dict[str, float | int | str] = {
-        "patch_plate": PATCH, "patch_holes": plates["patch"].n_holes,
-        "full_plate": FULL, "full_holes": plates["full"].n_holes,
-        "query_radius_pitches": 4, "calls_per_repeat": CALLS, "repeats": REPEATS,
+        "patch_plate": PATCH,
+        "patch_holes": plates["patch"].n_holes,
+        "full_plate": FULL,
+        "full_holes": plates["full"].n_holes,
+        "query_radius_pitches": 4,
+        "calls_per_repeat": CALLS,
+        "repeats": REPEATS,
     }
     for key, name in (("patch", PATCH), ("full", FULL), ("ap1000_hot", "ap1000_hot")):
         results[f"load_ms_{key}"] = median_time(lambda n=name: load_plate(n), REPEATS) * 1e3
@@ -72,11 +79,14 @@ def main() -> dict[str, float | int | str]:
         for key, plate in plates.items():
             results[f"{what}_us_{key}"] = median_time(query(plate, what), REPEATS) / CALLS * 1e6
         results[f"{what}_ratio_full_over_patch"] = (
-            results[f"{what}_us_full"] / results[f"{what}_us_patch"])  # type: ignore[operator]
+            results[f"{what}_us_full"] / results[f"{what}_us_patch"]
+        )  # type: ignore[operator]
     results["wall_s"] = time.perf_counter() - start
-    print(f"plate benchmark: {PATCH} ({results['patch_holes']} holes) vs {FULL} "
-          f"({results['full_holes']} holes); load in ms, queries in us per call "
-          f"(is_free: per lattice point in a batch of {CALLS})")
+    print(
+        f"plate benchmark: {PATCH} ({results['patch_holes']} holes) vs {FULL} "
+        f"({results['full_holes']} holes); load in ms, queries in us per call "
+        f"(is_free: per lattice point in a batch of {CALLS})"
+    )
     write_report("plate", results)
     return results
 

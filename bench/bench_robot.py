@@ -26,9 +26,9 @@ from tubeclimb.robot import StanceChecker, leg_ik, load_robot  # noqa: E402
 from tubeclimb.robot.pybullet_check import PyBulletStanceChecker  # noqa: E402
 
 REPEATS = 7
-N_STANCES = 200   # stances per timed repeat (single-call paths)
-BATCH = 1000      # base positions per batched call (the env's hot path)
-PITCH = 27.43     # mm, CPR1000
+N_STANCES = 200  # stances per timed repeat (single-call paths)
+BATCH = 1000  # base positions per batched call (the env's hot path)
+PITCH = 27.43  # mm, CPR1000
 
 
 def stances(robot, n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -49,7 +49,10 @@ def main() -> dict[str, float | int | str]:
     base, yaw, feet = stances(robot, N_STANCES)
     checker = StanceChecker(robot)
     results: dict[str, float | int | str] = {
-        "robot": robot.name, "stances_per_repeat": N_STANCES, "batch": BATCH, "repeats": REPEATS,
+        "robot": robot.name,
+        "stances_per_repeat": N_STANCES,
+        "batch": BATCH,
+        "repeats": REPEATS,
     }
 
     def analytic_single() -> None:
@@ -109,8 +112,10 @@ def main() -> dict[str, float | int | str]:
     results["ik_us_pybullet"] = t["ik_pybullet"] * 1e6
     results["ratio_ik_pybullet_over_analytic_single"] = t["ik_pybullet"] / t["ik_analytic_single"]
     results["wall_s"] = time.perf_counter() - start
-    print("robot benchmark: microseconds per stance (or per IK), medians; batched = "
-          f"{N_STANCES} stances in one call, base_batch = {BATCH} base positions, one stance")
+    print(
+        "robot benchmark: microseconds per stance (or per IK), medians; batched = "
+        f"{N_STANCES} stances in one call, base_batch = {BATCH} base positions, one stance"
+    )
     write_report("robot", results)
     return results
 

@@ -185,8 +185,12 @@ def test_each_variant_resolves_to_the_config_it_spelled_out_before(name: str) ->
     from tubeclimb.config.agent import AGENTS_DIR, load_agent_config, resolve_agent_data
 
     dueling, double_q, use_masking = FLAGS_BEFORE[name]
-    before = {**DQN_FAMILY_BEFORE, "dueling": dueling, "double_q": double_q,
-              "use_masking": use_masking}
+    before = {
+        **DQN_FAMILY_BEFORE,
+        "dueling": dueling,
+        "double_q": double_q,
+        "use_masking": use_masking,
+    }
     merged = resolve_agent_data(AGENTS_DIR / f"{name}.yaml")
     assert "base" not in merged
     # The merged file: the same keys and values, except leg_batches now null (= per_leg).
@@ -229,7 +233,10 @@ def test_a_file_overrides_its_base_and_bases_chain(tmp_path: Path) -> None:
     _agent_file(tmp_path, "mid", "base: root.yaml\nbatch_size: 16\n")
     leaf = _agent_file(tmp_path, "leaf", "base: ./mid.yaml\ntau: 0.25\nmax_episodes: null\n")
     assert resolve_agent_data(leaf) == {
-        "algo": "md3qn", "learning_rate": 0.1, "batch_size": 16, "tau": 0.25,
+        "algo": "md3qn",
+        "learning_rate": 0.1,
+        "batch_size": 16,
+        "tau": 0.25,
         "max_episodes": None,
     }
 
@@ -237,8 +244,11 @@ def test_a_file_overrides_its_base_and_bases_chain(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("files", "start", "expected"),
     [
-        ({"a": "base: b.yaml\n", "b": "base: a.yaml\n"}, "a", "a.yaml: base: cycle of base "
-         "configs (a.yaml -> b.yaml -> a.yaml)"),
+        (
+            {"a": "base: b.yaml\n", "b": "base: a.yaml\n"},
+            "a",
+            "a.yaml: base: cycle of base configs (a.yaml -> b.yaml -> a.yaml)",
+        ),
         ({"a": "base: a.yaml\n"}, "a", "a.yaml: base: cycle of base configs (a.yaml -> a.yaml)"),
         ({"a": "base: ./nowhere.yaml\n"}, "a", "a.yaml: base: './nowhere.yaml' not found"),
         ({"a": "base: no_such_base\n"}, "a", "a.yaml: base: 'no_such_base' not found"),

@@ -71,8 +71,9 @@ def _preload_in_forkserver() -> None:
         from multiprocessing import forkserver
     except ImportError:  # a platform without the forkserver start method
         return
-    current = list(getattr(getattr(forkserver, "_forkserver", None), "_preload_modules", None)
-                   or ["__main__"])
+    current = list(
+        getattr(getattr(forkserver, "_forkserver", None), "_preload_modules", None) or ["__main__"]
+    )
     if __name__ not in current:
         multiprocessing.set_forkserver_preload([*current, __name__])
 

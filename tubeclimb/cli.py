@@ -63,15 +63,20 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("-v", "--verbose", action="count", default=0, help="SB3 verbosity")
 
     evaluate = commands.add_parser("evaluate", help="metric table of a run on fixed episodes")
-    evaluate.add_argument("run_dir", type=Path, metavar="RUN_DIR", nargs="?",
-                          help="run folder (not with --planner)")
-    evaluate.add_argument("--planner", choices=["exact", "greedy"],
-                          help="score a search planner instead of a run (needs --env)")
+    evaluate.add_argument(
+        "run_dir", type=Path, metavar="RUN_DIR", nargs="?", help="run folder (not with --planner)"
+    )
+    evaluate.add_argument(
+        "--planner",
+        choices=["exact", "greedy"],
+        help="score a search planner instead of a run (needs --env)",
+    )
     evaluate.add_argument("--episodes", type=int, help="number of fixed cases (default: all)")
     evaluate.add_argument("--model", default="best", choices=["best", "final", "last"])
     evaluate.add_argument("--env", help="evaluate on another task (same action count)")
     evaluate.add_argument(
-        "--no-gap", action="store_true",
+        "--no-gap",
+        action="store_true",
         help="skip the optimality gap (the exact optimum of each case: minutes the first time "
         "on a task, then cached under runs/cache/optima/)",
     )
@@ -80,14 +85,19 @@ def build_parser() -> argparse.ArgumentParser:
     check.add_argument("plan", type=Path, metavar="PLAN.json")
     check.add_argument("--png", type=Path, help="also draw the plan on the plate (PNG)")
     check.add_argument("--gif", type=Path, help="also write an animated top view (GIF)")
-    check.add_argument("--frames", type=Path, metavar="DIR",
-                       help="also render the PyBullet replay to DIR/frame_NNNN.png")
+    check.add_argument(
+        "--frames",
+        type=Path,
+        metavar="DIR",
+        help="also render the PyBullet replay to DIR/frame_NNNN.png",
+    )
 
     plan = commands.add_parser("plan", help="plan a straight inspection path; writes PLAN.json")
     plan.add_argument("--plate", required=True, help="plate YAML or name (envs/plates/)")
     plan.add_argument("--plugging", help="plugging map CSV (row,column), replaces the plate's")
-    plan.add_argument("--path", required=True,
-                      help='waypoints: "x,y;x,y" (mm), "rc:row,col;row,col", or a file')
+    plan.add_argument(
+        "--path", required=True, help='waypoints: "x,y;x,y" (mm), "rc:row,col;row,col", or a file'
+    )
     plan.add_argument("--policy", help="trained run folder, or greedy (default: greedy)")
     plan.add_argument("--out", required=True, type=Path, metavar="PLAN.json")
     plan.add_argument("--png", type=Path, help="also draw the plan on the plate (PNG)")
@@ -95,17 +105,31 @@ def build_parser() -> argparse.ArgumentParser:
     tune = commands.add_parser("tune", help="resumable hyperparameter search (Optuna TPE)")
     tune.add_argument("--agent", required=True, help="agents/<name>.yaml with a search space")
     tune.add_argument("--env", default=DEFAULTS["env"], help="task (default: square_patch)")
-    tune.add_argument("--trials", type=int, required=True,
-                      help="finished trials wanted in the study (a rerun continues it)")
+    tune.add_argument(
+        "--trials",
+        type=int,
+        required=True,
+        help="finished trials wanted in the study (a rerun continues it)",
+    )
     tune.add_argument("--timesteps", type=int, required=True, help="training budget per trial")
-    tune.add_argument("--study-dir", type=Path,
-                      help="study folder (default: $TUBECLIMB_RUNS/tune/<agent>_<env>)")
+    tune.add_argument(
+        "--study-dir", type=Path, help="study folder (default: $TUBECLIMB_RUNS/tune/<agent>_<env>)"
+    )
     tune.add_argument("--seed", type=int, default=0, help="training seed of every trial (0)")
     tune.add_argument("--sampler-seed", type=int, default=0, help="TPE sampler seed (0)")
-    tune.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                      help="a config value of every trial (the search space's come after)")
-    tune.add_argument("--write-doc", type=Path, metavar="MARKDOWN",
-                      help="also put the trials table into this document")
+    tune.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a config value of every trial (the search space's come after)",
+    )
+    tune.add_argument(
+        "--write-doc",
+        type=Path,
+        metavar="MARKDOWN",
+        help="also put the trials table into this document",
+    )
     _add_study_commands(commands)
     return parser
 
@@ -198,15 +222,22 @@ def _evaluate(args: argparse.Namespace) -> int:
         if args.run_dir is not None or args.env is None:
             raise ConfigError("--planner takes --env TASK and no RUN_DIR")
         result = evaluate_planner(args.planner, args.env, episodes=args.episodes)
-        print(format_table(result.summary, f"planner {args.planner} on {result.env_name}, "
-                                           f"{len(result.episodes)} episodes"))
+        print(
+            format_table(
+                result.summary,
+                f"planner {args.planner} on {result.env_name}, {len(result.episodes)} episodes",
+            )
+        )
         if result.saved_as is not None:
             print(f"saved {result.saved_as} and {result.saved_as.with_suffix('.csv').name}")
         return 0
     if args.run_dir is None:
         raise ConfigError("evaluate needs RUN_DIR (or --planner exact|greedy --env TASK)")
     result = evaluate_run(
-        args.run_dir, episodes=args.episodes, which=args.model, env=args.env,
+        args.run_dir,
+        episodes=args.episodes,
+        which=args.model,
+        env=args.env,
         optimality=not args.no_gap,
     )
     title = (
@@ -227,8 +258,15 @@ def _validate(args: argparse.Namespace) -> int:
 def _plan(args: argparse.Namespace) -> int:
     from tubeclimb.mission.cli import plan_command
 
-    return plan_command(args.plate, args.path, args.out, plugging=args.plugging,
-                        policy=args.policy, png=args.png, gif=args.gif)
+    return plan_command(
+        args.plate,
+        args.path,
+        args.out,
+        plugging=args.plugging,
+        policy=args.policy,
+        png=args.png,
+        gif=args.gif,
+    )
 
 
 def _tune(args: argparse.Namespace) -> int:
@@ -241,8 +279,16 @@ def _tune(args: argparse.Namespace) -> int:
     )
 
     study_dir = args.study_dir or default_study_dir(args.agent, args.env)
-    records = tune(args.agent, args.env, args.trials, args.timesteps, study_dir,
-                   seed=args.seed, sampler_seed=args.sampler_seed, overrides=args.set)
+    records = tune(
+        args.agent,
+        args.env,
+        args.trials,
+        args.timesteps,
+        study_dir,
+        seed=args.seed,
+        sampler_seed=args.sampler_seed,
+        overrides=args.set,
+    )
     print(trials_table(records))
     best = best_trial(records)
     print(f"best: trial {best['number']}: {best['params']}; study folder: {study_dir}")
@@ -255,16 +301,27 @@ def _tune(args: argparse.Namespace) -> int:
 def _ablate(args: argparse.Namespace) -> int:
     from tubeclimb.experiments.study import run_study
 
-    result = run_study(args.study, args.out, workers=args.workers, backend=args.backend,
-                       address=args.address, progress=not args.no_progress)
+    result = run_study(
+        args.study,
+        args.out,
+        workers=args.workers,
+        backend=args.backend,
+        address=args.address,
+        progress=not args.no_progress,
+    )
     done = sum(1 for o in result.outcomes if o.status == "done")
-    print(f"study folder: {result.folder}; {done} runs done, {len(result.skipped)} already "
-          f"finished, {len(result.failed)} failed")
+    print(
+        f"study folder: {result.folder}; {done} runs done, {len(result.skipped)} already "
+        f"finished, {len(result.failed)} failed"
+    )
     for outcome in result.failed:
         print(f"tubeclimb: failed: {outcome.label}: {outcome.error}", file=sys.stderr)
     if result.interrupted:
-        print("tubeclimb: study interrupted (checkpoints saved); run the same command again to "
-              "resume it", file=sys.stderr)
+        print(
+            "tubeclimb: study interrupted (checkpoints saved); run the same command again to "
+            "resume it",
+            file=sys.stderr,
+        )
         return 130
     return 1 if result.failed else 0
 

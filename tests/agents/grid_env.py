@@ -19,12 +19,14 @@ from numpy.typing import NDArray
 MOVES = np.array([[1, 0], [0, 1], [-1, 0], [0, -1]], dtype=np.int64)
 
 
-def grid_masks(cell: NDArray[np.int64], size: int, walls: frozenset[tuple[int, int]]
-               ) -> NDArray[np.bool_]:
+def grid_masks(
+    cell: NDArray[np.int64], size: int, walls: frozenset[tuple[int, int]]
+) -> NDArray[np.bool_]:
     """Valid moves from ``cell``: on the board and not into a wall."""
     targets = cell + MOVES
-    return np.array([0 <= x < size and 0 <= y < size and (int(x), int(y)) not in walls
-                     for x, y in targets])
+    return np.array(
+        [0 <= x < size and 0 <= y < size and (int(x), int(y)) not in walls for x, y in targets]
+    )
 
 
 class MaskedGridEnv(gym.Env[NDArray[np.float32], np.int64]):
@@ -42,18 +44,21 @@ class MaskedGridEnv(gym.Env[NDArray[np.float32], np.int64]):
         self.goal = np.zeros(2, dtype=np.int64)
         self.steps = 0
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
-              ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
         super().reset(seed=seed)
-        free = [(x, y) for x in range(self.size) for y in range(self.size)
-                if (x, y) not in self.walls]
+        free = [
+            (x, y) for x in range(self.size) for y in range(self.size) if (x, y) not in self.walls
+        ]
         start, goal = self.np_random.choice(len(free), size=2, replace=False)
         self.cell, self.goal = np.array(free[start]), np.array(free[goal])
         self.steps = 0
         return self._obs(), {}
 
-    def step(self, action: np.int64 | int
-             ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+    def step(
+        self, action: np.int64 | int
+    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
         self.steps += 1
         if self.action_masks()[int(action)]:
             self.cell = self.cell + MOVES[int(action)]

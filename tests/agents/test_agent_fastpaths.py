@@ -23,8 +23,16 @@ from tubeclimb.agents.torch_speed import clip_grad_norm_, set_training_flags, so
 @pytest.mark.parametrize("per_leg", [True, False])
 def test_current_q_values_are_the_q_table_gather(dueling: bool, per_leg: bool) -> None:
     """Values and gradients of ``current_q_values`` against gathering the full Q-table."""
-    model = MD3QN("MlpPolicy", ToyMaskedEnv(), buffer_size=500, learning_starts=64,
-                  batch_size=32, seed=5, dueling=dueling, per_leg=per_leg)
+    model = MD3QN(
+        "MlpPolicy",
+        ToyMaskedEnv(),
+        buffer_size=500,
+        learning_starts=64,
+        batch_size=32,
+        seed=5,
+        dueling=dueling,
+        per_leg=per_leg,
+    )
     model.set_logger(Logger(folder=None, output_formats=[]))
     model.learn(200)
     sample = model.replay_buffer.sample(32)  # type: ignore[union-attr]

@@ -45,8 +45,14 @@ def test_defaults_on_a_foreign_masked_env_never_take_an_invalid_action() -> None
     assert evaluation.steps > 0 and evaluation.invalid == 0
     # The counter can fail: the same agent without masks does take invalid moves.
     unmasked = [CountInvalid(MaskedGridEnv()) for _ in range(2)]
-    MD3QN("MlpPolicy", _vec(unmasked), buffer_size=2000, seed=3, target_update_interval=2,
-          use_masking=False).learn(300)
+    MD3QN(
+        "MlpPolicy",
+        _vec(unmasked),
+        buffer_size=2000,
+        seed=3,
+        target_update_interval=2,
+        use_masking=False,
+    ).learn(300)
     assert sum(e.invalid for e in unmasked) > 0
 
 
@@ -55,8 +61,9 @@ def test_next_state_masks_come_from_action_masks_after_the_step() -> None:
     observation; all actions valid where the episode ended (the reset state's mask is all
     ``action_masks()`` can give then)."""
     env = MaskedGridEnv(max_steps=6)  # short episodes: truncations and terminations both
-    model = MD3QN("MlpPolicy", DummyVecEnv([lambda: env]), buffer_size=1000, seed=5,
-                  learning_starts=1000)
+    model = MD3QN(
+        "MlpPolicy", DummyVecEnv([lambda: env]), buffer_size=1000, seed=5, learning_starts=1000
+    )
     model.learn(400)
     buffer = model.replay_buffer
     assert isinstance(buffer, MaskableReplayBuffer)
@@ -65,8 +72,7 @@ def test_next_state_masks_come_from_action_masks_after_the_step() -> None:
     ended = buffer.dones[:n, 0] > 0
     assert ended.sum() > 0 and buffer.timeouts[:n, 0].sum() > 0
     for row in range(n):
-        expected = np.ones(4, bool) if ended[row] else grid_masks(cells[row], env.size,
-                                                                    env.walls)
+        expected = np.ones(4, bool) if ended[row] else grid_masks(cells[row], env.size, env.walls)
         assert np.array_equal(buffer.next_action_masks[row, 0], expected), row
     assert not buffer.next_action_masks[:n, 0][~ended].all()  # some moves were forbidden
 
@@ -93,10 +99,14 @@ def test_sb3_evaluate_policy_on_tubeclimb_md3qn_plays_the_masked_episodes(
     from tubeclimb.experiments.train import train
 
     monkeypatch.setenv("TUBECLIMB_RUNS", str(tmp_path))
-    overrides = ["replay_size=2000", "learning_starts=100", "eval_freq=10000",
-                 "checkpoint_freq=10000", "learning_rate=0.002"]
-    result = train("md3qn", "tiny", seed=0, timesteps=400, overrides=overrides,
-                   progress_bar=False)
+    overrides = [
+        "replay_size=2000",
+        "learning_starts=100",
+        "eval_freq=10000",
+        "checkpoint_freq=10000",
+        "learning_rate=0.002",
+    ]
+    result = train("md3qn", "tiny", seed=0, timesteps=400, overrides=overrides, progress_bar=False)
     model = MD3QN.load(result.run_dir / "final_model.zip")
     n_actions = TubeClimbEnv("tiny").action_space.n
     assert model.mask_slice == (MASK_START, MASK_START + n_actions)  # saved with the model
@@ -104,7 +114,11 @@ def test_sb3_evaluate_policy_on_tubeclimb_md3qn_plays_the_masked_episodes(
     def episodes(evaluate: object, **kwargs: object) -> tuple[list[float], list[int]]:
         env = Monitor(FixedEpisodes(TubeClimbEnv("tiny")))
         rewards, lengths = evaluate(  # type: ignore[operator]
-            model, env, n_eval_episodes=8, deterministic=True, return_episode_rewards=True,
+            model,
+            env,
+            n_eval_episodes=8,
+            deterministic=True,
+            return_episode_rewards=True,
             **kwargs,
         )
         return list(rewards), list(lengths)
@@ -118,8 +132,14 @@ def test_sb3_evaluate_policy_on_tubeclimb_md3qn_plays_the_masked_episodes(
 def test_sb3_eval_callback_scores_the_masked_agent_as_it_acts(tmp_path: Path) -> None:
     """SB3's ``EvalCallback`` (which passes no masks) against sb3-contrib's masked evaluation
     of the same model on the same seeded episodes; the toy env holds its flags at 16:22."""
-    model = MD3QN("MlpPolicy", ToyMaskedEnv(), mask_slice=(MASK_START, MASK_START + 6),
-                  learning_starts=100, buffer_size=2000, seed=0).learn(600)
+    model = MD3QN(
+        "MlpPolicy",
+        ToyMaskedEnv(),
+        mask_slice=(MASK_START, MASK_START + 6),
+        learning_starts=100,
+        buffer_size=2000,
+        seed=0,
+    ).learn(600)
     model.learning_starts = 10**9  # the evaluation step below trains nothing afterwards
 
     def eval_env() -> tuple[DummyVecEnv, ToyMaskedEnv]:
@@ -129,12 +149,14 @@ def test_sb3_eval_callback_scores_the_masked_agent_as_it_acts(tmp_path: Path) ->
         return vec, env
 
     sb3_vec, sb3_env = eval_env()
-    callback = EvalCallback(sb3_vec, n_eval_episodes=10, eval_freq=1, verbose=0,
-                            log_path=str(tmp_path))
+    callback = EvalCallback(
+        sb3_vec, n_eval_episodes=10, eval_freq=1, verbose=0, log_path=str(tmp_path)
+    )
     model.learn(1, callback=callback, reset_num_timesteps=False)
     masked_vec, _ = eval_env()
-    rewards, lengths = masked_evaluate_policy(model, masked_vec, n_eval_episodes=10,
-                                              return_episode_rewards=True)
+    rewards, lengths = masked_evaluate_policy(
+        model, masked_vec, n_eval_episodes=10, return_episode_rewards=True
+    )
     assert callback.evaluations_results[0] == list(rewards)
     assert callback.evaluations_length[0] == list(lengths)
     assert sb3_env.invalid_actions_taken == 0

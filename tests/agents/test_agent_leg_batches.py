@@ -17,13 +17,20 @@ from tubeclimb.agents.targets import LazyLegTargets
 def _filled_buffer(legs: list[int], n_envs: int = 1) -> LegReplayBuffer:
     """A buffer whose transition t (per env) has swing leg ``legs[t]`` and reward t."""
     obs_space = spaces.Box(-1.0, 1.0, shape=(20,), dtype=np.float32)
-    buffer = LegReplayBuffer(len(legs), obs_space, spaces.Discrete(3), device="cpu",
-                             n_envs=n_envs, swing_slice=(12, 16))
+    buffer = LegReplayBuffer(
+        len(legs), obs_space, spaces.Discrete(3), device="cpu", n_envs=n_envs, swing_slice=(12, 16)
+    )
     for t, leg in enumerate(legs):
         obs = np.zeros((n_envs, 20), dtype=np.float32)
         obs[np.arange(n_envs), 12 + (leg + np.arange(n_envs)) % 4] = 1.0  # env e: one leg on
-        buffer.add(obs, obs, np.zeros((n_envs, 1)), np.full(n_envs, float(t)),
-                   np.zeros(n_envs), [{} for _ in range(n_envs)])
+        buffer.add(
+            obs,
+            obs,
+            np.zeros((n_envs, 1)),
+            np.full(n_envs, float(t)),
+            np.zeros(n_envs),
+            [{} for _ in range(n_envs)],
+        )
     return buffer
 
 
@@ -33,9 +40,9 @@ def test_leg_samples_are_that_legs_rows_uniformly(share: float) -> None:
     legs = np.where(rng.random(4000) < share, 2, rng.choice([0, 1, 3], 4000)).tolist()
     buffer = _filled_buffer(legs)
     np.random.seed(0)
-    rows = np.concatenate([
-        buffer.sample(64, leg=2).rewards.numpy().ravel().astype(int) for _ in range(300)
-    ])
+    rows = np.concatenate(
+        [buffer.sample(64, leg=2).rewards.numpy().ravel().astype(int) for _ in range(300)]
+    )
     expected = np.flatnonzero(np.array(legs) == 2)
     assert set(rows.tolist()) <= set(expected.tolist())
     counts = np.bincount(rows, minlength=len(legs))[expected]
@@ -61,8 +68,15 @@ def test_a_leg_without_transitions_is_an_error() -> None:
 
 
 def _model(**flags: object) -> MD3QN:
-    model = MD3QN("MlpPolicy", ToyMaskedEnv(), buffer_size=500, learning_starts=64,
-                  batch_size=32, seed=3, **flags)
+    model = MD3QN(
+        "MlpPolicy",
+        ToyMaskedEnv(),
+        buffer_size=500,
+        learning_starts=64,
+        batch_size=32,
+        seed=3,
+        **flags,
+    )
     model.set_logger(Logger(folder=None, output_formats=[]))
     model.learn(200)
     return model
@@ -76,8 +90,9 @@ def test_a_gradient_step_moves_only_the_network_of_the_leg_stored_last() -> None
         before = [[p.detach().clone() for p in net.parameters()] for net in model.q_net.q_net.legs]
         model.train(gradient_steps=1, batch_size=32)
         for k, net in enumerate(model.q_net.q_net.legs):
-            moved = any(not th.equal(a, b) for a, b in zip(before[k], net.parameters(),
-                                                            strict=True))
+            moved = any(
+                not th.equal(a, b) for a, b in zip(before[k], net.parameters(), strict=True)
+            )
             assert moved == (k == leg), (k, leg)
         model.learn(1, reset_num_timesteps=False)  # the next foot moves
 
@@ -87,8 +102,10 @@ def test_mixed_batches_move_every_leg_present() -> None:
     assert not model.trains_per_leg
     before = [[p.detach().clone() for p in net.parameters()] for net in model.q_net.q_net.legs]
     model.train(gradient_steps=1, batch_size=32)
-    moved = [any(not th.equal(a, b) for a, b in zip(before[k], net.parameters(), strict=True))
-             for k, net in enumerate(model.q_net.q_net.legs)]
+    moved = [
+        any(not th.equal(a, b) for a, b in zip(before[k], net.parameters(), strict=True))
+        for k, net in enumerate(model.q_net.q_net.legs)
+    ]
     assert all(moved)
 
 
@@ -132,6 +149,5 @@ def test_saving_writes_up_to_date_targets(tmp_path) -> None:  # noqa: ANN001
     model.save(tmp_path / "m.zip")
     assert not any(model._lazy_targets.pending)  # type: ignore[union-attr]
     loaded = MD3QN.load(tmp_path / "m.zip")
-    for a, b in zip(model.q_net_target.parameters(), loaded.q_net_target.parameters(),
-                    strict=True):
+    for a, b in zip(model.q_net_target.parameters(), loaded.q_net_target.parameters(), strict=True):
         assert th.equal(a, b)

@@ -50,11 +50,22 @@ def test_same_seed_same_parameters_other_seed_differs() -> None:
 
 
 def test_save_load_restores_flags_and_predictions(tmp_path: Path) -> None:
-    flags = {"dueling": False, "double_q": True, "use_masking": True, "share_trunk": True,
-             "leg_batches": False}
+    flags = {
+        "dueling": False,
+        "double_q": True,
+        "use_masking": True,
+        "share_trunk": True,
+        "leg_batches": False,
+    }
     model = MD3QN(
-        "MlpPolicy", ToyMaskedEnv(), exploration_decay=0.99, swing_slice=(12, 16),
-        mask_slice=(16, 22), exploration_per_env=False, **SMALL, **flags
+        "MlpPolicy",
+        ToyMaskedEnv(),
+        exploration_decay=0.99,
+        swing_slice=(12, 16),
+        mask_slice=(16, 22),
+        exploration_per_env=False,
+        **SMALL,
+        **flags,
     )
     model.learn(300)
     model.save(tmp_path / "m.zip")
@@ -177,7 +188,9 @@ def test_variant_names_match_the_literature(flags: tuple[bool, bool, bool], name
     assert hasattr(model.replay_buffer, "next_action_masks") == use_masking
     if name in VARIANTS:
         assert dict(VARIANTS[name]) == {
-            "dueling": dueling, "double_q": double_q, "use_masking": use_masking
+            "dueling": dueling,
+            "double_q": double_q,
+            "use_masking": use_masking,
         }
 
 

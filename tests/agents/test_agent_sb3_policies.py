@@ -51,7 +51,10 @@ def _dict_env() -> FixedMask:
 
 
 SMALL: dict[str, Any] = {
-    "buffer_size": 300, "learning_starts": 40, "batch_size": 8, "seed": 0,
+    "buffer_size": 300,
+    "learning_starts": 40,
+    "batch_size": 8,
+    "seed": 0,
     "policy_kwargs": {"features_extractor_kwargs": {"features_dim": 16}},
 }
 
@@ -60,12 +63,22 @@ SMALL: dict[str, Any] = {
     ("policy", "make_env", "policy_class", "sb3_class", "extractor", "buffer_class"),
     [
         ("CnnPolicy", _image_env, MD3QNCnnPolicy, CnnPolicy, NatureCNN, MaskableReplayBuffer),
-        ("MultiInputPolicy", _dict_env, MD3QNMultiInputPolicy, MultiInputPolicy,
-         CombinedExtractor, MaskableDictReplayBuffer),
+        (
+            "MultiInputPolicy",
+            _dict_env,
+            MD3QNMultiInputPolicy,
+            MultiInputPolicy,
+            CombinedExtractor,
+            MaskableDictReplayBuffer,
+        ),
     ],
 )
 def test_cnn_and_multi_input_policies_with_dueling_double_and_masks(
-    policy: str, make_env: Any, policy_class: type, sb3_class: type, extractor: type,
+    policy: str,
+    make_env: Any,
+    policy_class: type,
+    sb3_class: type,
+    extractor: type,
     buffer_class: type,
 ) -> None:
     env = make_env()
@@ -111,12 +124,17 @@ def test_masked_dict_buffer_returns_each_row_with_its_own_mask() -> None:
     for row in range(20):
         obs = {"a": np.array([[row], [row + 50]], np.float32), "b": np.zeros((2, 2), np.float32)}
         masks = [np.arange(4) == row % 4, np.arange(4) != (row + 50) % 4]  # env 0: one valid
-        buffer.add(obs, obs, np.zeros((2, 1)), np.zeros(2), np.zeros(2),
-                   [{"action_mask": m} for m in masks])
+        buffer.add(
+            obs,
+            obs,
+            np.zeros((2, 1)),
+            np.zeros(2),
+            np.zeros(2),
+            [{"action_mask": m} for m in masks],
+        )
     sample = buffer.sample(64)
     keys = sample.observations["a"][:, 0].long().numpy()
-    expected = np.array([np.arange(4) == k % 4 if k < 50 else np.arange(4) != k % 4
-                         for k in keys])
+    expected = np.array([np.arange(4) == k % 4 if k < 50 else np.arange(4) != k % 4 for k in keys])
     assert np.array_equal(sample.next_action_masks.numpy(), expected)
     assert (keys < 50).any() and (keys >= 50).any()  # both envs were drawn
 

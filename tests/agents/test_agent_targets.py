@@ -73,8 +73,13 @@ def _set_linear_q(network: nn.Module, table: list[list[float]]) -> None:
 
 @pytest.mark.parametrize(("double_q", "use_masking"), list(EXPECTED))
 def test_next_state_values_by_hand(double_q: bool, use_masking: bool) -> None:
-    model = _model(double_q=double_q, use_masking=use_masking, dueling=False, per_leg=False,
-                   policy_kwargs={"net_arch": []})
+    model = _model(
+        double_q=double_q,
+        use_masking=use_masking,
+        dueling=False,
+        per_leg=False,
+        policy_kwargs={"net_arch": []},
+    )
     _set_linear_q(model.q_net, ONLINE)
     _set_linear_q(model.q_net_target, TARGET)
     next_obs = th.eye(22)[:3]

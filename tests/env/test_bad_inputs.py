@@ -58,11 +58,15 @@ TASK_CASES: dict[str, tuple[Callable[..., Any], tuple[str, ...]]] = {
         lambda tmp: _set("plate.outline", {"kind": "patch", "rows": 5, "columns": 5}),
         ("plate.outline", "stance"),
     ),
-    "pitch_inf": (lambda tmp: _set("plate.lattice.pitch", float("inf")),
-                  ("plate.lattice.pitch", "inf", "finite")),
+    "pitch_inf": (
+        lambda tmp: _set("plate.lattice.pitch", float("inf")),
+        ("plate.lattice.pitch", "inf", "finite"),
+    ),
     "pitch_2mm": (lambda tmp: _tiny_pitch(2.0, 1.0), ("plate.hole_diameter", "1 mm", "toe")),
-    "pitch_beyond_reach": (lambda tmp: _tiny_pitch(400.0, 100.0),
-                           ("plate.lattice.pitch", "400 mm", "allowed")),
+    "pitch_beyond_reach": (
+        lambda tmp: _tiny_pitch(400.0, 100.0),
+        ("plate.lattice.pitch", "400 mm", "allowed"),
+    ),
     "yaw_nan": (lambda tmp: _set("base_yaw_rad", float("nan")), ("base_yaw_rad", "nan")),
     "start_region_off_plate": (
         lambda tmp: _set("start_goal.start_region", [5000.0, 5000.0, 5100.0, 5100.0]),
@@ -72,22 +76,34 @@ TASK_CASES: dict[str, tuple[Callable[..., Any], tuple[str, ...]]] = {
         lambda tmp: _plugging_map(tmp, b"row,column\n99999999999999999999,3\n"),
         ("map.csv", "line 2", "99999999999999999999", "rows 0..19"),
     ),
-    "success_tolerance_inf": (lambda tmp: _set("termination.success_tolerance_mm", float("inf")),
-                              ("termination.success_tolerance_mm", "inf")),
-    "step_penalty_inf": (lambda tmp: _set("reward.step_penalty", float("inf")),
-                         ("reward.step_penalty", "inf")),
-    "progress_weight_1e308": (lambda tmp: _set("reward.progress_weight", 1e308),
-                              ("reward.progress_weight", "1e+308", "1000")),
-    "inline_plate_negative_pitch": (lambda tmp: _set("plate.lattice.pitch", -27.43),
-                                    ("plate.lattice.pitch", "-27.43")),
+    "success_tolerance_inf": (
+        lambda tmp: _set("termination.success_tolerance_mm", float("inf")),
+        ("termination.success_tolerance_mm", "inf"),
+    ),
+    "step_penalty_inf": (
+        lambda tmp: _set("reward.step_penalty", float("inf")),
+        ("reward.step_penalty", "inf"),
+    ),
+    "progress_weight_1e308": (
+        lambda tmp: _set("reward.progress_weight", 1e308),
+        ("reward.progress_weight", "1e+308", "1000"),
+    ),
+    "inline_plate_negative_pitch": (
+        lambda tmp: _set("plate.lattice.pitch", -27.43),
+        ("plate.lattice.pitch", "-27.43"),
+    ),
     "evaluation_case_off_plate": (
         lambda tmp: _set("evaluation.episodes", [{"start": [300.0, 260.0], "goal": [9e3, 260.0]}]),
         ("evaluation.episodes.0.goal", "9000", "allowed"),
     ),
-    "evaluation_seed_negative": (lambda tmp: _set("evaluation.seed", -1),
-                                 ("evaluation.seed", "-1")),
-    "boolean_for_a_number": (lambda tmp: _set("termination.max_steps", True),
-                             ("termination.max_steps", "boolean")),
+    "evaluation_seed_negative": (
+        lambda tmp: _set("evaluation.seed", -1),
+        ("evaluation.seed", "-1"),
+    ),
+    "boolean_for_a_number": (
+        lambda tmp: _set("termination.max_steps", True),
+        ("termination.max_steps", "boolean"),
+    ),
 }
 
 
@@ -172,7 +188,10 @@ def test_binary_task_file_through_the_command(tmp_path: Path, runs: Path) -> Non
     script = "import sys; from tubeclimb.cli import main; sys.exit(main(sys.argv[1:]))"
     done = subprocess.run(
         [sys.executable, "-c", script, "train", "--env", str(task), "--timesteps", "100"],
-        capture_output=True, text=True, timeout=120, check=False,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
     )
     assert done.returncode == 2
     assert done.stderr.count("\n") == 1 and "Traceback" not in done.stderr
@@ -180,9 +199,7 @@ def test_binary_task_file_through_the_command(tmp_path: Path, runs: Path) -> Non
     assert list(runs.rglob("*")) == []
 
 
-def test_plugging_map_with_bom_trains_the_task_it_names(
-    tmp_path: Path, runs: Path
-) -> None:
+def test_plugging_map_with_bom_trains_the_task_it_names(tmp_path: Path, runs: Path) -> None:
     """The BOM case the other way round: the task loads and its plate holds the plugged hole."""
     from tubeclimb.config.task import load_task
     from tubeclimb.plate import build_plate

@@ -61,15 +61,18 @@ def test_many_resets_survive_and_some_redraw(plugged_env: TubeClimbEnv) -> None:
 
 def test_redraw_is_deterministic_for_a_seed(plugged_env: TubeClimbEnv, tmp_path: Path) -> None:
     other = TubeClimbEnv(_task(tmp_path), mask_cache=False)  # a second env, own generator
-    redrawn = next(seed for seed in range(300)
-                   if plugged_env.reset(seed=seed)[1]["episode"]["plugging_seed"]
-                   != _first_plugging_seed(seed))
+    redrawn = next(
+        seed
+        for seed in range(300)
+        if plugged_env.reset(seed=seed)[1]["episode"]["plugging_seed"] != _first_plugging_seed(seed)
+    )
     for seed in (redrawn, 5, redrawn):
         _, a = plugged_env.reset(seed=seed)
         _, b = other.reset(seed=seed)
         assert a["episode"] == b["episode"]
-        assert np.array_equal(plugged_env.state["plate"].plugged_holes(),
-                              other.state["plate"].plugged_holes())
+        assert np.array_equal(
+            plugged_env.state["plate"].plugged_holes(), other.state["plate"].plugged_holes()
+        )
 
 
 def test_redraws_are_bounded_then_one_line_error(tmp_path: Path) -> None:

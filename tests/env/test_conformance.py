@@ -54,7 +54,7 @@ def test_observation_layout() -> None:
     assert np.array_equal(obs[MASK_SLICE], info["action_mask"].astype(np.float32))
     assert obs[SWING_ONEHOT].tolist() == [1.0, 0.0, 0.0, 0.0]
     mask = env.action_masks()
-    obs, *_ , info = env.step(int(np.flatnonzero(mask)[0]))
+    obs, *_, info = env.step(int(np.flatnonzero(mask)[0]))
     assert obs[SWING_ONEHOT].tolist() == [0.0, 1.0, 0.0, 0.0]
     assert np.array_equal(obs[MASK_SLICE] > 0.5, info["action_mask"])
     assert env.observation_space.contains(obs)
@@ -78,8 +78,16 @@ def test_maskable_ppo_trains_without_invalid_actions() -> None:
             return True
 
     env = TubeClimbEnv("tiny")
-    model = MaskablePPO("MlpPolicy", env, n_steps=256, batch_size=64, n_epochs=2, seed=0,
-                        policy_kwargs={"net_arch": [64, 64]}, device="cpu")
+    model = MaskablePPO(
+        "MlpPolicy",
+        env,
+        n_steps=256,
+        batch_size=64,
+        n_epochs=2,
+        seed=0,
+        policy_kwargs={"net_arch": [64, 64]},
+        device="cpu",
+    )
     cb = CountInvalid()
     model.learn(total_timesteps=2048, callback=cb)
     assert cb.steps >= 2048

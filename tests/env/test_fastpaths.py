@@ -57,10 +57,20 @@ def _random_move(rng: np.random.Generator) -> dict:
     if case == 3:
         offsets = -np.abs(offsets) * np.sign(goal - base + 1e-3)  # nothing moves forward
     fallback = np.array([math.cos(0.3), math.sin(0.3)])
-    return dict(base=base, goal=goal, start=start, feet=feet, swing=swing, old=old,
-                new_ij=new_ij, basis=np.column_stack([lattice.a1, lattice.a2]),
-                target=target, offsets=offsets, fallback=fallback,
-                step=float(rng.uniform(0.5, 12.0)))
+    return dict(
+        base=base,
+        goal=goal,
+        start=start,
+        feet=feet,
+        swing=swing,
+        old=old,
+        new_ij=new_ij,
+        basis=np.column_stack([lattice.a1, lattice.a2]),
+        target=target,
+        offsets=offsets,
+        fallback=fallback,
+        step=float(rng.uniform(0.5, 12.0)),
+    )
 
 
 def test_step_geometry_equals_reference_functions() -> None:
@@ -72,9 +82,22 @@ def test_step_geometry_equals_reference_functions() -> None:
         before = m["feet"].copy()
         before[m["swing"]] = m["old"]
         feet = before.copy()
-        traj, dev = split_trajectory(step_geometry_nb(
-            m["base"], m["goal"], m["fallback"], m["start"], feet, m["swing"], m["new_ij"],
-            m["basis"], m["target"], m["offsets"], m["step"], out))
+        traj, dev = split_trajectory(
+            step_geometry_nb(
+                m["base"],
+                m["goal"],
+                m["fallback"],
+                m["start"],
+                feet,
+                m["swing"],
+                m["new_ij"],
+                m["basis"],
+                m["target"],
+                m["offsets"],
+                m["step"],
+                out,
+            )
+        )
         np.testing.assert_array_equal(feet, m["feet"])
         u = motion_direction(m["base"], m["goal"], m["fallback"])
         move = m["feet"][m["swing"]] - m["old"]
@@ -82,13 +105,11 @@ def test_step_geometry_equals_reference_functions() -> None:
         every = np.ones(len(m["offsets"]), dtype=bool)
         assert out[D_MAX] == pytest.approx(max_progress(m["offsets"], every, u), rel=1e-12)
         support = m["feet"][[leg for leg in range(4) if leg != nxt]]
-        assert out[MARGIN] == pytest.approx(float(triangle_margin(m["target"], support)),
-                                            abs=1e-9)
+        assert out[MARGIN] == pytest.approx(float(triangle_margin(m["target"], support)), abs=1e-9)
         l_cb, l_cl = centroid_distances(support, m["target"], m["start"], m["goal"])
         assert out[L_CB] == pytest.approx(l_cb, abs=1e-9)
         assert out[L_CL] == pytest.approx(l_cl, abs=1e-9)
-        assert out[DISTANCE] == pytest.approx(float(np.hypot(*(m["goal"] - m["target"]))),
-                                              abs=1e-9)
+        assert out[DISTANCE] == pytest.approx(float(np.hypot(*(m["goal"] - m["target"]))), abs=1e-9)
         assert out[STRIDE] == pytest.approx(float(np.hypot(*move)), abs=1e-9)
         samples, counts = straight_trajectory(m["base"], m["target"][None], m["step"])
         np.testing.assert_array_equal(traj, samples[0, : counts[0]])
@@ -106,8 +127,9 @@ def test_build_observation_nb_equals_build_observation() -> None:
         mask = rng.random(23) < 0.5
         want = build_observation(base, yaw, goal, feet, swing, mask, pitch, bound)
         got = np.full(want.shape, np.nan, dtype=np.float32)
-        build_observation_nb(got, base, math.cos(yaw), math.sin(yaw), goal, feet, swing, mask,
-                         pitch, bound)
+        build_observation_nb(
+            got, base, math.cos(yaw), math.sin(yaw), goal, feet, swing, mask, pitch, bound
+        )
         np.testing.assert_array_equal(got, want)
 
 

@@ -31,8 +31,9 @@ def _states(env: TubeClimbEnv, n: int, seed: int) -> list[tuple]:
 
 
 @pytest.mark.parametrize("fixture", ["tiny_env", "default_env"])
-def test_kernel_tables_equal_numpy_tables(fixture: str, request: pytest.FixtureRequest,
-                                          reference_world: ReferenceWorld) -> None:
+def test_kernel_tables_equal_numpy_tables(
+    fixture: str, request: pytest.FixtureRequest, reference_world: ReferenceWorld
+) -> None:
     env: TubeClimbEnv = request.getfixturevalue(fixture)
     oracle, ref_oracle = env.oracle, reference_world(env).oracle
     assert isinstance(oracle, CompiledLandingOracle)
@@ -58,12 +59,14 @@ def _tables_equal(got: object, ref: object) -> None:
     for name in ("mask", "reasons", "targets_ij"):
         np.testing.assert_array_equal(getattr(got, name), getattr(ref, name), err_msg=name)
     for name in ("base_target", "desired"):
-        np.testing.assert_allclose(getattr(got, name), getattr(ref, name), rtol=0, atol=1e-9,
-                                   err_msg=name)
+        np.testing.assert_allclose(
+            getattr(got, name), getattr(ref, name), rtol=0, atol=1e-9, err_msg=name
+        )
 
 
-def test_compiled_memo_hits_equal_numpy_memo_hits(tiny_env: TubeClimbEnv,
-                                                  reference_world: ReferenceWorld) -> None:
+def test_compiled_memo_hits_equal_numpy_memo_hits(
+    tiny_env: TubeClimbEnv, reference_world: ReferenceWorld
+) -> None:
     """The compiled hit path (entry + this plate's codes) against the numpy route's, on the
     same memo: every state evaluated twice per route, so the second is a hit."""
     oracles = {"compiled": tiny_env.oracle, "numpy": reference_world(tiny_env).oracle}
@@ -87,9 +90,9 @@ def test_compiled_memo_hits_equal_numpy_memo_hits(tiny_env: TubeClimbEnv,
     assert any(t.mask.any() for t in results["compiled"][1])
 
 
-def test_keepout_fallback_equals_numpy_route(tiny_env: TubeClimbEnv,
-                                             monkeypatch: pytest.MonkeyPatch,
-                                             reference_world: ReferenceWorld) -> None:
+def test_keepout_fallback_equals_numpy_route(
+    tiny_env: TubeClimbEnv, monkeypatch: pytest.MonkeyPatch, reference_world: ReferenceWorld
+) -> None:
     """Where the kernel does not apply (near keep-outs), compiled screening + numpy geometry
     + compiled finishing give the reference tables, with and without the memo."""
     oracle, ref_oracle = tiny_env.oracle, reference_world(tiny_env).oracle
@@ -122,15 +125,17 @@ def test_stance_table_matches_the_two_rasters(default_env: TubeClimbEnv) -> None
     inside = np.all((rel >= 0) & (rel < table.shape[1:]), axis=1)
     got = np.full(len(leg), INFEASIBLE, dtype=np.int64)
     got[inside] = table[leg[inside], rel[inside, 0], rel[inside, 1]]
-    want = np.where(f.certain[leg, ij[:, 0], ij[:, 1]], f.extent[leg, ij[:, 0], ij[:, 1]],
-                    INFEASIBLE)
+    want = np.where(
+        f.certain[leg, ij[:, 0], ij[:, 1]], f.extent[leg, ij[:, 0], ij[:, 1]], INFEASIBLE
+    )
     np.testing.assert_array_equal(got, want)
     assert f.certain[leg, ij[:, 0], ij[:, 1]].any() and (~inside).any()
 
 
 @pytest.mark.parametrize("fixture", ["tiny_env", "default_env"])
-def test_compiled_start_placement_equals_numpy_route(fixture: str,
-                                                     request: pytest.FixtureRequest) -> None:
+def test_compiled_start_placement_equals_numpy_route(
+    fixture: str, request: pytest.FixtureRequest
+) -> None:
     """Start bases of the compiled placement against ``EpisodeSampler.start_base``: the same
     verdict on every stance (accepted and rejected ones), the same base; ties would have to lie
     within 1e-9 mm of the region's boundary, and none occur here."""
@@ -143,8 +148,7 @@ def test_compiled_start_placement_equals_numpy_route(fixture: str,
     verdicts = []
     for _ in range(1500):
         xy = smp._draw_start(rng, plate)
-        feet_xy = plate.lattice.to_xy(
-            plate.lattice.nearest_ij(to_world(smp._nominal, xy, smp.yaw)))
+        feet_xy = plate.lattice.to_xy(plate.lattice.nearest_ij(to_world(smp._nominal, xy, smp.yaw)))
         feet_xy = feet_xy + rng.normal(0, 40, (4, 2)) * (rng.random() < 0.5)
         centred = feet_xy.mean(axis=0) - smp._nominal_mean + rng.normal(0, 20, 2)
         got = smp.start_base(feet_xy, centred, plate)

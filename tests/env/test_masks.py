@@ -45,8 +45,10 @@ def test_flagged_landings_pass_pybullet(tiny_env: TubeClimbEnv, pybullet) -> Non
         assert np.allclose(env.state["base"], target)
         traj = info["base_trajectory"]
         assert np.allclose(traj[0], st["base"]) and np.allclose(traj[-1], target)
-        assert np.all(np.linalg.norm(np.diff(traj, axis=0), axis=1)
-                      <= env.world.planner.trajectory_step + 1e-9)
+        assert np.all(
+            np.linalg.norm(np.diff(traj, axis=0), axis=1)
+            <= env.world.planner.trajectory_step + 1e-9
+        )
         assert info["stability_margin"] >= env.task.stability_threshold_mm - 1e-9
         if term or trunc:
             env.reset(seed=int(rng.integers(1 << 30)))
@@ -65,8 +67,10 @@ def _independent_reason(env: TubeClimbEnv, a: int, pybullet) -> bool:
         return not (0 <= target[1] < rows and 0 <= target[0] < cols)
     if reason == Reason.OCCUPIED:
         others = np.delete(st["feet_ij"], st["swing"], axis=0)
-        return bool(np.any(np.all(others == target, axis=1))
-                    or np.array_equal(target, st["feet_ij"][st["swing"]]))
+        return bool(
+            np.any(np.all(others == target, axis=1))
+            or np.array_equal(target, st["feet_ij"][st["swing"]])
+        )
     feet = _feet_after(env, a)
     if reason in (Reason.OUT_OF_WORKSPACE, Reason.LANDING_INFEASIBLE):
         return not pybullet.check(st["base"], env.yaw, feet).feasible
@@ -74,8 +78,9 @@ def _independent_reason(env: TubeClimbEnv, a: int, pybullet) -> bool:
     support = np.delete(feet, nxt, axis=0)[None]
     oracle = env.oracle
     centre = feet.mean(axis=0)[None] - oracle.nominal_offset
-    normals, offsets = support_halfplanes(support, env.yaw, oracle.rect_margin,
-                                          oracle.threshold, centre, oracle.max_offset)
+    normals, offsets = support_halfplanes(
+        support, env.yaw, oracle.rect_margin, oracle.threshold, centre, oracle.max_offset
+    )
     if reason == Reason.NO_STABLE_REGION:  # a dense grid over the rectangle finds no point
         lo, hi = support[0].min(axis=0), support[0].max(axis=0)
         gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], 200), np.linspace(lo[1], hi[1], 200))
@@ -87,8 +92,15 @@ def _independent_reason(env: TubeClimbEnv, a: int, pybullet) -> bool:
         des = snap_inside(des, normals, offsets, oracle.basis, oracle.subdivisions)
         exact = StanceFeasibility(env.world.checker, env.yaw)
         plan = plan_landing_motions(
-            env.world.planner, st["base"], env.yaw, support, des, normals, offsets,
-            lambda pts, idx: exact.legs_ok(pts, feet[None][idx]))
+            env.world.planner,
+            st["base"],
+            env.yaw,
+            support,
+            des,
+            normals,
+            offsets,
+            lambda pts, idx: exact.legs_ok(pts, feet[None][idx]),
+        )
         return bool(region_ok[0]) and not plan.ok[0]
     raise AssertionError(f"unexpected reason {reason!r}")
 
@@ -110,8 +122,13 @@ def test_unflagged_are_rejected_for_their_reason(tiny_env: TubeClimbEnv, pybulle
         _, _, term, trunc, _ = env.step(int(rng.choice(np.flatnonzero(env.action_masks()))))
         if term or trunc:
             env.reset(seed=int(rng.integers(1 << 30)))
-    assert {Reason.OUT_OF_WORKSPACE, Reason.NO_HOLE, Reason.OCCUPIED,
-            Reason.LANDING_INFEASIBLE, Reason.NO_BASE_MOTION} <= set(seen), set(seen)
+    assert {
+        Reason.OUT_OF_WORKSPACE,
+        Reason.NO_HOLE,
+        Reason.OCCUPIED,
+        Reason.LANDING_INFEASIBLE,
+        Reason.NO_BASE_MOTION,
+    } <= set(seen), set(seen)
     for reason, results in seen.items():
         # The analytic model is conservative by design (0.5 mm / 0.002 rad margins), so PyBullet
         # may accept a stance very close to a limit that the mask rejects: allow 1 in 25.

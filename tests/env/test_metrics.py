@@ -52,7 +52,8 @@ def test_episode_metrics_agree_with_the_steps(default_env: TubeClimbEnv) -> None
         assert em["steps"] == len(strides)
         assert em["mean_stride_length"] == pytest.approx(np.mean(strides))
         assert em["stability_rate"] == pytest.approx(
-            np.mean(np.asarray(margins) >= env.task.stable_margin_mm))
+            np.mean(np.asarray(margins) >= env.task.stable_margin_mm)
+        )
         assert em["overall_return"] == pytest.approx(sum(rewards))
         assert em["success"] == (em["termination_reason"] == "success") == info["is_success"]
         if em["success"]:

@@ -29,8 +29,9 @@ def test_import_tubeclimb_registers_every_task_in_a_fresh_interpreter() -> None:
         "print(' '.join(ids))\n"
         "print('tubeclimb.env' in sys.modules)\n"
     )
-    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                          timeout=120, check=True)
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=120, check=True
+    )
     ids, env_imported = done.stdout.split("\n")[:2]
     assert ids.split() == sorted(["TubeClimb-v0", *(f"TubeClimb-{n}-v0" for n in TASK_NAMES)])
     assert env_imported == "False"  # registration records entry points, nothing heavier
@@ -76,8 +77,9 @@ def test_make_vec_with_four_envs(mode: str) -> None:
 def test_plain_id_in_subproc_vec_env_workers() -> None:
     """SB3's default start method on Linux is forkserver: its workers start from a fresh
     interpreter, where only the ``tubeclimb`` preload can have registered the id."""
-    venv = SubprocVecEnv([lambda: gym.make("TubeClimb-tiny-v0") for _ in range(2)],
-                         start_method="forkserver")
+    venv = SubprocVecEnv(
+        [lambda: gym.make("TubeClimb-tiny-v0") for _ in range(2)], start_method="forkserver"
+    )
     try:
         obs = venv.reset()
         assert obs.shape == (2, *venv.observation_space.shape)

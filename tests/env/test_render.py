@@ -12,7 +12,7 @@ from tubeclimb.env.render import _LEG_COLOURS, save_stance_png
 
 def _pixels_of(img: np.ndarray, colour: str) -> np.ndarray:
     """(row, column) of every pixel of exactly ``colour`` ("#rrggbb")."""
-    rgb = np.array([int(colour[i:i + 2], 16) for i in (1, 3, 5)], dtype=np.uint8)
+    rgb = np.array([int(colour[i : i + 2], 16) for i in (1, 3, 5)], dtype=np.uint8)
     return np.argwhere(np.all(img == rgb, axis=-1))
 
 

@@ -17,8 +17,9 @@ from tubeclimb.env.reward import step_reward
 
 
 def test_constructed_stance_by_hand() -> None:
-    cfg = RewardConfig(step_penalty=0.1, progress_weight=1.0, centroid_base_weight=0.05,
-                       centroid_line_weight=0.05)
+    cfg = RewardConfig(
+        step_penalty=0.1, progress_weight=1.0, centroid_base_weight=0.05, centroid_line_weight=0.05
+    )
     pitch = 25.0
     u = motion_direction(np.zeros(2), np.array([100.0, 0.0]), np.array([0.0, 1.0]))
     assert np.allclose(u, [1.0, 0.0])

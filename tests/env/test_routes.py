@@ -27,8 +27,9 @@ def test_both_routes_play_the_same_episodes(task: str) -> None:
     seed, episodes = 3, 0
     for _ in range(120):
         if seed is not None:
-            (obs_c, info_c), (obs_r, info_r) = (env.reset(seed=seed)
-                                                for env in (compiled, reference))
+            (obs_c, info_c), (obs_r, info_r) = (
+                env.reset(seed=seed) for env in (compiled, reference)
+            )
             assert info_c["episode"] == info_r["episode"]
             np.testing.assert_allclose(obs_c, obs_r, rtol=0, atol=1e-6)
             seed = None

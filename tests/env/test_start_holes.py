@@ -77,4 +77,3 @@ def test_three_feet_is_a_schema_error(tmp_path: Path) -> None:
     del feet["lb"]
     with pytest.raises(ConfigError, match=r"evaluation\.episodes\.0.*missing: \['lb'\]"):
         TubeClimbEnv(_task_with_cases(tmp_path, feet, plugged=[[0, 0]]))
-

@@ -10,8 +10,13 @@ from tubeclimb.env.termination import BASE_OSCILLATION, SWING_OSCILLATION, Oscil
 
 
 def _monitor(window: int = 4, eps: float = 5.0, backtrack: bool = True) -> OscillationMonitor:
-    cfg = TerminationConfig(success_tolerance_mm=10.0, max_steps=100, oscillation_window=window,
-                            oscillation_min_progress_mm=eps, swing_backtrack=backtrack)
+    cfg = TerminationConfig(
+        success_tolerance_mm=10.0,
+        max_steps=100,
+        oscillation_window=window,
+        oscillation_min_progress_mm=eps,
+        swing_backtrack=backtrack,
+    )
     mon = OscillationMonitor(cfg)
     mon.reset(1000.0)
     return mon

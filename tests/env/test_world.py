@@ -31,8 +31,9 @@ def test_a_workspace_without_foot_points_is_a_one_line_config_error() -> None:
 
     task = yaml.safe_load((Path(__file__).parents[2] / "envs/tasks/tiny.yaml").read_text())
     task["name"] = "far_holes"
-    task["plate"].update(lattice={"kind": "square", "pitch": 400.0}, hole_diameter=300.0,
-                         tube_od=320.0)
+    task["plate"].update(
+        lattice={"kind": "square", "pitch": 400.0}, hole_diameter=300.0, tube_od=320.0
+    )
     with pytest.raises(ConfigError, match="task far_holes: no candidate foot-point") as error:
         TubeClimbEnv(TaskConfig.model_validate(task))
     assert "\n" not in str(error.value)

@@ -58,8 +58,9 @@ def test_sigkill_at_a_random_step_then_resume_ends_like_an_uninterrupted_run(roo
     manifest = read_manifest(run)
     assert manifest["num_timesteps"] == read_manifest(whole)["num_timesteps"] == 500
     # every transition stored exactly once (the pool holds 2,000)
-    buffer = json.loads((run / "checkpoints" / manifest["folder"] / "replay_buffer.json")
-                        .read_text())
+    buffer = json.loads(
+        (run / "checkpoints" / manifest["folder"] / "replay_buffer.json").read_text()
+    )
     assert buffer["rows"] == 500 and buffer["step"] == 500
     # the monitor logs each finished episode once: as many rows as the model counted, and
     # no more steps than it trained (the episodes cut by the kill and by the end are not logged)
@@ -92,11 +93,17 @@ def _damage_foreign_model(folder: Path) -> str:
 
 @pytest.mark.parametrize(
     "damage",
-    [_damage_missing_buffer, _damage_truncated_buffer, _damage_missing_model,
-     _damage_foreign_model],
+    [
+        _damage_missing_buffer,
+        _damage_truncated_buffer,
+        _damage_missing_model,
+        _damage_foreign_model,
+    ],
 )
 def test_a_missing_or_damaged_checkpoint_part_is_refused(
-    damage: Callable[[Path], str], root: Path, trained: Path,
+    damage: Callable[[Path], str],
+    root: Path,
+    trained: Path,
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     run = copy_run(trained, root)
@@ -183,7 +190,9 @@ def test_a_second_ctrl_c_during_the_save_leaves_a_whole_checkpoint(
     saved = checkpoint_module.read_checkpoint(run / "checkpoints")
     assert saved.num_timesteps >= 99 and saved.has_buffer
     assert sorted(p.name for p in (run / "checkpoints").iterdir()) == [
-        "manifest.json", saved.folder.name]
+        "manifest.json",
+        saved.folder.name,
+    ]
 
 
 # ----------------------------------------------------------------------------- item 4
@@ -269,8 +278,9 @@ def test_replay_buffer_round_trip_keeps_every_array_and_only_filled_rows(tmp_pat
     act_space = spaces.Discrete(5)
 
     def make() -> MaskableReplayBuffer:
-        return MaskableReplayBuffer(14, obs_space, act_space, device="cpu", n_envs=2,
-                                    swing_slice=(0, 4))
+        return MaskableReplayBuffer(
+            14, obs_space, act_space, device="cpu", n_envs=2, swing_slice=(0, 4)
+        )
 
     rng = np.random.default_rng(0)
     for count, full in ((4, False), (11, True)):
@@ -278,19 +288,40 @@ def test_replay_buffer_round_trip_keeps_every_array_and_only_filled_rows(tmp_pat
         for _ in range(count):
             obs = rng.uniform(-1, 1, (2, 8)).astype(np.float32)
             masks = rng.random((2, 5)) < 0.5
-            buffer.add(obs, obs[::-1].copy(), rng.integers(0, 5, (2, 1)), rng.random(2),
-                       rng.random(2) < 0.2, [{"action_mask": m} for m in masks])
+            buffer.add(
+                obs,
+                obs[::-1].copy(),
+                rng.integers(0, 5, (2, 1)),
+                rng.random(2),
+                rng.random(2) < 0.2,
+                [{"action_mask": m} for m in masks],
+            )
         assert buffer.full is full
         save_buffer(buffer, tmp_path, step=count * 2)
         with np.load(tmp_path / "replay_buffer.npz", allow_pickle=False) as data:
             assert data["observations"].shape == ((7 if full else 4), 2, 8)
-            assert {"observations", "next_observations", "actions", "rewards", "dones",
-                    "timeouts", "legs", "next_action_masks"} <= set(data.files)
+            assert {
+                "observations",
+                "next_observations",
+                "actions",
+                "rewards",
+                "dones",
+                "timeouts",
+                "legs",
+                "next_action_masks",
+            } <= set(data.files)
         restored = make()
         load_buffer(restored, tmp_path, step=count * 2)
         assert (restored.pos, restored.full) == (buffer.pos, buffer.full)
-        for name in ("observations", "next_observations", "actions", "rewards", "dones",
-                     "legs", "next_action_masks"):
+        for name in (
+            "observations",
+            "next_observations",
+            "actions",
+            "rewards",
+            "dones",
+            "legs",
+            "next_action_masks",
+        ):
             assert np.array_equal(getattr(restored, name), getattr(buffer, name)), name
         with pytest.raises(ConfigError, match="buffer of step"):
             load_buffer(make(), tmp_path, step=count * 2 + 1)

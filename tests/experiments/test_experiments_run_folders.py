@@ -29,9 +29,17 @@ def test_overwrite_leaves_nothing_of_the_previous_run(
     # 60 steps, no evaluation due (eval_freq 100): a fresh run has no best model.
     assert main(tiny_argv(0, 60, "--overwrite")) == 0
     after = {p.name for p in run.iterdir()}
-    assert after == {"config.yml", "inputs.yml", "args.yml", "command.txt", "meta.yml",
-                     "0.monitor.csv",
-                     "final_model.zip", "checkpoints", "md3qn_1"}
+    assert after == {
+        "config.yml",
+        "inputs.yml",
+        "args.yml",
+        "command.txt",
+        "meta.yml",
+        "0.monitor.csv",
+        "final_model.zip",
+        "checkpoints",
+        "md3qn_1",
+    }
     assert sum(monitor_lengths(run)) <= 60
     assert not list(run.parent.glob(".*"))  # the previous run is gone, not hidden beside
     capsys.readouterr()
@@ -80,8 +88,9 @@ def test_evaluate_and_resume_use_the_task_stored_in_the_run(
     assert main(["evaluate", str(run), "--model", "final"]) == 0
     stored = json.loads((run / "evaluation.json").read_text())
     # A task where no goal can be reached: success needs the base within 0 mm and 1 step.
-    task_file.write_text(text.replace("name: tiny\n", "name: mytask\n")
-                         .replace("max_steps: 30", "max_steps: 1"))
+    task_file.write_text(
+        text.replace("name: tiny\n", "name: mytask\n").replace("max_steps: 30", "max_steps: 1")
+    )
     capsys.readouterr()
     assert main(["evaluate", str(run), "--model", "final"]) == 0
     again = json.loads((run / "evaluation.json").read_text())
@@ -119,8 +128,10 @@ def test_evaluate_and_resume_refuse_when_a_file_the_task_reads_changed(
     assert main(["evaluate", str(run), "--model", "final"]) == 0
     plate_file.write_text(plate_text.replace("16.87", "16.5"))  # a smaller hole diameter
     capsys.readouterr()
-    for command in (["evaluate", str(run), "--model", "final"],
-                    ["train", "--resume", str(run), "--timesteps", "300", "--no-progress"]):
+    for command in (
+        ["evaluate", str(run), "--model", "final"],
+        ["train", "--resume", str(run), "--timesteps", "300", "--no-progress"],
+    ):
         status, err = run_cli(command, capsys)
         assert status == 2 and one_line(err), err
         assert f"{plate_file.resolve()}: changed since run" in err
@@ -151,8 +162,9 @@ def _csv_steps(path: Path) -> list[int]:
         return [int(row["steps"]) for row in csv.DictReader(handle)]
 
 
-@pytest.mark.parametrize("flag", [["--env", "tiny"], ["--agent", "md3qn"], ["--seed", "0"],
-                                  ["--set", "tau=0.1"]])
+@pytest.mark.parametrize(
+    "flag", [["--env", "tiny"], ["--agent", "md3qn"], ["--seed", "0"], ["--set", "tau=0.1"]]
+)
 def test_resume_refuses_settings_of_a_new_run(
     flag: list[str], capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -172,7 +184,11 @@ def test_resume_refuses_settings_of_a_new_run(
     ],
 )
 def test_a_damaged_or_foreign_model_is_one_line_exit_2(
-    which: str, damage: str, expected: str, root: Path, trained: Path,
+    which: str,
+    damage: str,
+    expected: str,
+    root: Path,
+    trained: Path,
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     run = copy_run(trained, root)
@@ -191,8 +207,13 @@ def test_a_damaged_or_foreign_model_is_one_line_exit_2(
         from tubeclimb.experiments.envs import make_eval_env, resolve_env
 
         env = make_eval_env(resolve_env("tiny"))
-        MD3QN("MlpPolicy", env, policy_kwargs={"net_arch": [8]}, buffer_size=10,
-              swing_slice=(SWING_ONEHOT.start, SWING_ONEHOT.stop)).save(target)
+        MD3QN(
+            "MlpPolicy",
+            env,
+            policy_kwargs={"net_arch": [8]},
+            buffer_size=10,
+            swing_slice=(SWING_ONEHOT.start, SWING_ONEHOT.stop),
+        ).save(target)
         env.close()
     status, err = run_cli(["evaluate", str(run), "--model", which, "--episodes", "1"], capsys)
     assert status == 2 and expected in err and one_line(err), err

@@ -30,8 +30,13 @@ def _random_masked_success(seed: int) -> float:
 def test_md3qn_learns_the_tiny_plate(runs_root: Path) -> None:
     # A CI-sized budget: 1,100 gradient steps. Each trains one leg's network (leg_batches), so
     # a network gets about 275 of them; a larger step size than the default task's makes up.
-    overrides = ["replay_size=5000", "learning_starts=100", "eval_freq=600", "checkpoint_freq=1200",
-                 "learning_rate=0.002"]
+    overrides = [
+        "replay_size=5000",
+        "learning_starts=100",
+        "eval_freq=600",
+        "checkpoint_freq=1200",
+        "learning_rate=0.002",
+    ]
     result = train("md3qn", "tiny", seed=0, timesteps=1200, overrides=overrides, progress_bar=False)
     evaluation = evaluate_run(result.run_dir, which="final")
     summary = evaluation.summary

@@ -27,8 +27,16 @@ FAST_TINY = [
 
 
 def tiny_argv(seed: int, timesteps: int, *extra: str) -> list[str]:
-    argv = ["train", "--env", "tiny", "--seed", str(seed), "--timesteps", str(timesteps),
-            "--no-progress"]
+    argv = [
+        "train",
+        "--env",
+        "tiny",
+        "--seed",
+        str(seed),
+        "--timesteps",
+        str(timesteps),
+        "--no-progress",
+    ]
     return argv + [f"--set={pair}" for pair in FAST_TINY] + list(extra)
 
 
@@ -44,8 +52,13 @@ def one_line(err: str) -> bool:
 
 def cli_process(argv: list[str], root: Path) -> subprocess.Popen[str]:
     env = {**os.environ, "TUBECLIMB_RUNS": str(root), "OMP_NUM_THREADS": "1"}
-    return subprocess.Popen([sys.executable, "-m", "tubeclimb.cli", *argv], env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "tubeclimb.cli", *argv],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def read_manifest(run: Path) -> dict:

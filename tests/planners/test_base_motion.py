@@ -50,8 +50,13 @@ def my_trajectory(a: np.ndarray, b: np.ndarray, step: float) -> np.ndarray:
 
 
 def my_candidates(
-    desired: np.ndarray, dest: np.ndarray, yaw: float, lo: np.ndarray, hi: np.ndarray,
-    radius: float, step: float,
+    desired: np.ndarray,
+    dest: np.ndarray,
+    yaw: float,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    radius: float,
+    step: float,
 ) -> np.ndarray:
     """World-frame search candidates in the documented order (independent re-implementation)."""
     out = []
@@ -101,16 +106,18 @@ def test_search_finds_the_first_candidate_with_a_feasible_path_rotated() -> None
     # (12, 33) covers the desired point, so the search must move away from it.
     yaw = 0.6
     rot = rotate_from_heading
-    planner = BaseMotionPlanner(margin=5.0, search_radius=15.0, search_step=2.5,
-                                trajectory_step=2.5)
+    planner = BaseMotionPlanner(
+        margin=5.0, search_radius=15.0, search_step=2.5, trajectory_step=2.5
+    )
     current, dest = rot(np.array([0.0, 30.0]), yaw), rot(np.array([200.0, 30.0]), yaw)
     hole = rot(np.array([12.0, 33.0]), yaw)
     oracle = lambda p: np.linalg.norm(p - hole, axis=-1) > 6.0  # noqa: E731
     plan = planner.plan(current, yaw, rot(FEET, yaw), dest, oracle)
     desired = rot(np.array([10.0, 30.0]), yaw)
     np.testing.assert_allclose(plan.desired, desired, atol=1e-9)
-    cands = my_candidates(desired, dest, yaw, np.array([-40.0, -35.0]), np.array([10.0, 35.0]),
-                          15.0, 2.5)
+    cands = my_candidates(
+        desired, dest, yaw, np.array([-40.0, -35.0]), np.array([10.0, 35.0]), 15.0, 2.5
+    )
     expected = next(c for c in cands if oracle(my_trajectory(current, c, 2.5)).all())
     assert plan.ok, plan.reason
     np.testing.assert_allclose(plan.target, expected, atol=1e-9)
@@ -127,8 +134,13 @@ def test_ring_ties_go_to_the_candidate_nearest_the_destination() -> None:
     corner = rot(np.array([10.0, 35.0]), yaw)
     planner = BaseMotionPlanner(margin=5.0, search_radius=5.0, search_step=2.5)
     oracle = lambda p: np.linalg.norm(p - corner, axis=-1) > 0.1  # noqa: E731
-    plan = planner.plan(rot(np.array([0.0, 30.0]), yaw), yaw, rot(FEET, yaw),
-                        rot(np.array([20.0, 38.0]), yaw), oracle)
+    plan = planner.plan(
+        rot(np.array([0.0, 30.0]), yaw),
+        yaw,
+        rot(FEET, yaw),
+        rot(np.array([20.0, 38.0]), yaw),
+        oracle,
+    )
     assert plan.ok
     np.testing.assert_allclose(plan.target, rot(np.array([10.0, 32.5]), yaw), atol=1e-9)
 
@@ -141,8 +153,17 @@ def test_no_feasible_position_reason_counts_candidates() -> None:
     assert not plan.ok and plan.status == BasePlanStatus.NO_FEASIBLE_POSITION
     # grid points (10 + 2.5 i, 2.5 j) with i^2 + j^2 <= 36 and i <= 0 (x <= hi_x = 10), by
     # column i = 0, -1, ..., -6: |j| <= 6, 5, 5, 5, 4, 3, 0 -> 13 + 11 + 11 + 11 + 9 + 7 + 1.
-    n_expected = len(my_candidates(np.array([10.0, 0.0]), DEST, 0.0, np.array([-40.0, -35.0]),
-                                   np.array([10.0, 35.0]), 15.0, 2.5))
+    n_expected = len(
+        my_candidates(
+            np.array([10.0, 0.0]),
+            DEST,
+            0.0,
+            np.array([-40.0, -35.0]),
+            np.array([10.0, 35.0]),
+            15.0,
+            2.5,
+        )
+    )
     assert n_expected == 13 + 11 + 11 + 11 + 9 + 7 + 1
     assert plan.reason == (
         f"no feasible base position within 15.0 mm of the desired point "
@@ -170,8 +191,7 @@ def test_empty_rectangle_is_reported() -> None:
 
 def test_wall_blocks_every_trajectory() -> None:
     # samples at x = 0, 1, ..., 10 (step 1 mm); the wall 3.5 < x < 4.5 catches sample 4.
-    planner = BaseMotionPlanner(margin=5.0, search_radius=3.0, search_step=1.0,
-                                trajectory_step=1.0)
+    planner = BaseMotionPlanner(margin=5.0, search_radius=3.0, search_step=1.0, trajectory_step=1.0)
     wall = lambda p: ~((p[..., 0] > 3.5) & (p[..., 0] < 4.5))  # noqa: E731
     plan = planner.plan(np.zeros(2), 0.0, FEET, DEST, wall)
     assert plan.status == BasePlanStatus.TRAJECTORY_BLOCKED
@@ -183,13 +203,21 @@ def test_wall_blocks_every_trajectory() -> None:
 
 
 def test_blocked_straight_path_falls_back_to_next_candidate() -> None:
-    planner = BaseMotionPlanner(margin=5.0, search_radius=15.0, search_step=2.5,
-                                trajectory_step=1.0)
+    planner = BaseMotionPlanner(
+        margin=5.0, search_radius=15.0, search_step=2.5, trajectory_step=1.0
+    )
     rock = np.array([5.0, 0.5])
     oracle = lambda p: np.linalg.norm(p - rock, axis=-1) > 2.0  # noqa: E731
     plan = planner.plan(np.zeros(2), 0.0, FEET, DEST, oracle)
-    cands = my_candidates(np.array([10.0, 0.0]), DEST, 0.0, np.array([-40.0, -35.0]),
-                          np.array([10.0, 35.0]), 15.0, 2.5)
+    cands = my_candidates(
+        np.array([10.0, 0.0]),
+        DEST,
+        0.0,
+        np.array([-40.0, -35.0]),
+        np.array([10.0, 35.0]),
+        15.0,
+        2.5,
+    )
     expected = next(c for c in cands if oracle(my_trajectory(np.zeros(2), c, 1.0)).all())
     assert plan.ok
     np.testing.assert_allclose(plan.target, expected, atol=1e-9)
@@ -206,10 +234,12 @@ def test_invalid_parameters_are_rejected() -> None:
 
 # ----------------------------------------------------------------------------- batch
 
+
 def triangle_margin(p: np.ndarray, tri: np.ndarray) -> np.ndarray:
     """Signed distance (>0 inside) of points p (M, 2) to the edges of triangle tri (3, 2)."""
-    area2 = (tri[1, 0] - tri[0, 0]) * (tri[2, 1] - tri[0, 1]) - (
-        tri[1, 1] - tri[0, 1]) * (tri[2, 0] - tri[0, 0])
+    area2 = (tri[1, 0] - tri[0, 0]) * (tri[2, 1] - tri[0, 1]) - (tri[1, 1] - tri[0, 1]) * (
+        tri[2, 0] - tri[0, 0]
+    )
     sign = 1.0 if area2 > 0 else -1.0
     out = np.full(len(p), np.inf)
     for k in range(3):
@@ -237,20 +267,30 @@ def random_case(rng: np.random.Generator, n_c: int) -> dict:
     thresholds = rng.uniform(-5, 15, size=n_c)
     rock = base + rng.uniform(-40, 40, size=2)
     rock_r = rng.uniform(0, 12)
-    return dict(yaw=yaw, base=base, stances=stances, dest=dest, thresholds=thresholds,
-                rock=rock, rock_r=rock_r)
+    return dict(
+        yaw=yaw,
+        base=base,
+        stances=stances,
+        dest=dest,
+        thresholds=thresholds,
+        rock=rock,
+        rock_r=rock_r,
+    )
 
 
 def stance_oracle(case: dict, c: int) -> Callable[[np.ndarray], np.ndarray]:
     tri, th = case["stances"][c], case["thresholds"][c]
-    return lambda p: (triangle_margin(p, tri) >= th) & (
-        np.linalg.norm(p - case["rock"], axis=-1) >= case["rock_r"])
+    return lambda p: (
+        (triangle_margin(p, tri) >= th)
+        & (np.linalg.norm(p - case["rock"], axis=-1) >= case["rock_r"])
+    )
 
 
 def test_plan_batch_equals_plan_on_random_cases() -> None:
     rng = np.random.default_rng(7)
-    planner = BaseMotionPlanner(margin=5.0, search_radius=15.0, search_step=2.5,
-                                trajectory_step=2.5)
+    planner = BaseMotionPlanner(
+        margin=5.0, search_radius=15.0, search_step=2.5, trajectory_step=2.5
+    )
     statuses = []
     for _ in range(30):
         case = random_case(rng, 16)
@@ -261,12 +301,14 @@ def test_plan_batch_equals_plan_on_random_cases() -> None:
             asked.append(idx.copy())
             return np.stack([oracles[c](row) for c, row in zip(idx, pts, strict=True)])
 
-        batch = planner.plan_batch(case["base"], case["yaw"], case["stances"], case["dest"],
-                                   feasible_batch)
+        batch = planner.plan_batch(
+            case["base"], case["yaw"], case["stances"], case["dest"], feasible_batch
+        )
         assert batch.oracle_calls == len(asked)
         for c in range(16):
-            single = planner.plan(case["base"], case["yaw"], case["stances"][c], case["dest"],
-                                  oracles[c])
+            single = planner.plan(
+                case["base"], case["yaw"], case["stances"][c], case["dest"], oracles[c]
+            )
             got = batch.plan(c)
             assert got.status == single.status
             assert got.reason == single.reason
@@ -276,8 +318,7 @@ def test_plan_batch_equals_plan_on_random_cases() -> None:
             np.testing.assert_array_equal(got.trajectory, single.trajectory)
             if got.ok:
                 assert oracles[c](got.trajectory).all()
-                assert np.all(np.linalg.norm(np.diff(got.trajectory, axis=0), axis=1)
-                              <= 2.5 + 1e-9)
+                assert np.all(np.linalg.norm(np.diff(got.trajectory, axis=0), axis=1) <= 2.5 + 1e-9)
             statuses.append(single.status)
     assert set(statuses) == set(BasePlanStatus)  # every outcome exercised
 
@@ -302,9 +343,11 @@ def test_planners_do_not_depend_on_robot_or_plate() -> None:
     import subprocess
     import sys
 
-    code = ("import sys, tubeclimb.planners; "
-            "print(any(m.startswith(('tubeclimb.robot', 'tubeclimb.plate', 'cvxpy')) "
-            "for m in sys.modules))")
+    code = (
+        "import sys, tubeclimb.planners; "
+        "print(any(m.startswith(('tubeclimb.robot', 'tubeclimb.plate', 'cvxpy')) "
+        "for m in sys.modules))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 
@@ -313,9 +356,11 @@ def _brute_force_target(current, yaw, desired, lo, hi, radius, step, traj_ok, en
     """The documented rule with grid tie-break and an end-point test, by plain loops."""
     d_rot = rotate_to_heading(desired, yaw)
     n = int(radius // step)
-    grid = [(i * i + j * j, k, np.array([i, j]) * step)
-            for k, (i, j) in enumerate((i, j) for i in range(-n, n + 1) for j in range(-n, n + 1))
-            if (i * i + j * j) * step * step <= radius * radius + 1e-9]
+    grid = [
+        (i * i + j * j, k, np.array([i, j]) * step)
+        for k, (i, j) in enumerate((i, j) for i in range(-n, n + 1) for j in range(-n, n + 1))
+        if (i * i + j * j) * step * step <= radius * radius + 1e-9
+    ]
     grid.sort(key=lambda t: (t[0], t[1]))  # ring, then grid order
     if end_ok(desired) and traj_ok(my_trajectory(current, desired, step)).all():
         return desired
@@ -335,14 +380,16 @@ def test_plan_batch_per_stance_desired_endpoint_test_and_grid_ties() -> None:
     # from the brute-force rule above.
     rng = np.random.default_rng(11)
     yaw = 0.3
-    planner = BaseMotionPlanner(margin=5.0, search_radius=10.0, search_step=2.5,
-                                trajectory_step=2.5, tie_break="grid")
+    planner = BaseMotionPlanner(
+        margin=5.0, search_radius=10.0, search_step=2.5, trajectory_step=2.5, tie_break="grid"
+    )
     current = rotate_from_heading(np.array([-5.0, 0.0]), yaw)
     lo, hi = np.array([-40.0, -35.0]), np.array([10.0, 35.0])
     n_c = 24
     stances = np.repeat(rotate_from_heading(FEET, yaw)[None], n_c, axis=0)
     desired = rotate_from_heading(
-        np.column_stack([rng.uniform(-20, 10, n_c), rng.uniform(-20, 20, n_c)]), yaw)
+        np.column_stack([rng.uniform(-20, 10, n_c), rng.uniform(-20, 20, n_c)]), yaw
+    )
     centres = desired + rng.uniform(-6, 6, (n_c, 2))
     radii = rng.uniform(2.0, 8.0, n_c)
     centres[:3] += 30.0  # end-point regions beyond the search radius: no motion
@@ -357,13 +404,28 @@ def test_plan_batch_per_stance_desired_endpoint_test_and_grid_ties() -> None:
     def endpoint_batch(p: np.ndarray, idx: np.ndarray) -> np.ndarray:
         return np.linalg.norm(p - centres[idx, None], axis=-1) <= radii[idx, None]
 
-    batch = planner.plan_batch(current, yaw, stances, desired, feasible_batch,
-                               desired=desired, endpoint_batch=endpoint_batch)
+    batch = planner.plan_batch(
+        current,
+        yaw,
+        stances,
+        desired,
+        feasible_batch,
+        desired=desired,
+        endpoint_batch=endpoint_batch,
+    )
     outcomes = set()
     for c in range(n_c):
         expected = _brute_force_target(
-            current, yaw, desired[c], lo, hi, 10.0, 2.5, traj_ok,
-            lambda w, c=c: np.linalg.norm(w - centres[c]) <= radii[c])
+            current,
+            yaw,
+            desired[c],
+            lo,
+            hi,
+            10.0,
+            2.5,
+            traj_ok,
+            lambda w, c=c: np.linalg.norm(w - centres[c]) <= radii[c],
+        )
         np.testing.assert_array_equal(batch.desired[c], desired[c])
         assert batch.ok[c] == (expected is not None), c
         if expected is not None:
@@ -376,8 +438,9 @@ def test_plan_batch_per_stance_desired_endpoint_test_and_grid_ties() -> None:
 
 def test_plan_batch_per_stance_destinations_match_single_plans() -> None:
     rng = np.random.default_rng(5)
-    planner = BaseMotionPlanner(margin=5.0, search_radius=15.0, search_step=2.5,
-                                trajectory_step=2.5)
+    planner = BaseMotionPlanner(
+        margin=5.0, search_radius=15.0, search_step=2.5, trajectory_step=2.5
+    )
     stances = FEET[None] + rng.uniform(-3, 3, size=(12, 3, 2))
     dests = rng.uniform(-200, 200, size=(12, 2))
     rock = disk(np.array([6.0, 0.0]), 5.0)

@@ -12,8 +12,9 @@ from tubeclimb.plate.lattice import _FEW, Lattice
 def test_few_points_match_array_route_and_brute_force(kind: str) -> None:
     lattice = Lattice(kind, 27.43)
     rng = np.random.default_rng(5)
-    grid = np.stack(np.meshgrid(np.arange(-100, 101), np.arange(-60, 61), indexing="ij"),
-                    axis=-1).reshape(-1, 2)
+    grid = np.stack(
+        np.meshgrid(np.arange(-100, 101), np.arange(-60, 61), indexing="ij"), axis=-1
+    ).reshape(-1, 2)
     grid_xy = lattice.to_xy(grid)
     for _ in range(300):
         k = int(rng.integers(1, _FEW + 1))

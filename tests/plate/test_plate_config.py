@@ -95,8 +95,10 @@ def test_rect_keepout_order(tmp_path: Path) -> None:
 
 
 def test_keepouts_and_random_plugging_from_yaml(tmp_path: Path) -> None:
-    text = GOOD + ("plugging: {kind: random, fraction: 0.25, mode: uniform, seed: 4}\n"
-                   "keepouts:\n  - {kind: circle, center: [0.0, 0.0], radius: 5.0}\n")
+    text = GOOD + (
+        "plugging: {kind: random, fraction: 0.25, mode: uniform, seed: 4}\n"
+        "keepouts:\n  - {kind: circle, center: [0.0, 0.0], radius: 5.0}\n"
+    )
     a, b = load_plate(write(tmp_path, text)), load_plate(write(tmp_path, text))
     assert a.n_plugged == 3 and np.array_equal(a.plugged_holes(), b.plugged_holes())
     assert a.keepouts.circles.tolist() == [[0.0, 0.0, 5.0]]
@@ -137,9 +139,13 @@ def test_shipped_families_match_public_figures() -> None:
 
 
 def test_build_plate_from_model_directly() -> None:
-    cfg = PlateConfig.model_validate({
-        "name": "direct", "lattice": {"kind": "triangular", "pitch": 10.0},
-        "hole_diameter": 6.0, "outline": {"kind": "sg_disk", "radius": 100.0,
-                                          "lane_width": 10.0, "half": "cold"}})
+    cfg = PlateConfig.model_validate(
+        {
+            "name": "direct",
+            "lattice": {"kind": "triangular", "pitch": 10.0},
+            "hole_diameter": 6.0,
+            "outline": {"kind": "sg_disk", "radius": 100.0, "lane_width": 10.0, "half": "cold"},
+        }
+    )
     plate = build_plate(cfg)
     assert np.all(plate.all_holes_xy()[:, 1] < -5.0)

@@ -13,8 +13,9 @@ def zones() -> KeepOuts:
 
 
 def test_contains_points_by_hand() -> None:
-    pts = np.array([[0.0, 0.0], [10.0, 0.0], [7.0, 7.2], [25.0, 0.0], [30.0, 5.0],
-                    [31.0, 0.0], [15.0, 0.0]])
+    pts = np.array(
+        [[0.0, 0.0], [10.0, 0.0], [7.0, 7.2], [25.0, 0.0], [30.0, 5.0], [31.0, 0.0], [15.0, 0.0]]
+    )
     # centre, circle edge (closed), just outside the circle (r = 10.04), rect inside,
     # rect corner (closed), right of the rect, the gap between
     assert zones().contains(pts).tolist() == [True, True, False, True, True, False, False]
@@ -39,8 +40,9 @@ def test_arrays_follow_the_contract() -> None:
     assert len(k) == 2
 
 
-@pytest.mark.parametrize("bad", [{"circles": [(0.0, 0.0, -1.0)]},
-                                 {"rects": [(5.0, 0.0, 1.0, 3.0)]}])
+@pytest.mark.parametrize(
+    "bad", [{"circles": [(0.0, 0.0, -1.0)]}, {"rects": [(5.0, 0.0, 1.0, 3.0)]}]
+)
 def test_degenerate_zones_rejected(bad: dict) -> None:
     with pytest.raises(ValueError):
         KeepOuts.from_shapes(**bad)

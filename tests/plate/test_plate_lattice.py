@@ -16,8 +16,12 @@ H = P_TRI * math.sqrt(3) / 2  # triangular row spacing
 
 @pytest.mark.parametrize(
     ("ij", "xy"),
-    [((0, 0), (0.0, 0.0)), ((1, 0), (P_SQ, 0.0)), ((2, 3), (54.86, 82.29)),
-     ((-1, 4), (-27.43, 109.72))],
+    [
+        ((0, 0), (0.0, 0.0)),
+        ((1, 0), (P_SQ, 0.0)),
+        ((2, 3), (54.86, 82.29)),
+        ((-1, 4), (-27.43, 109.72)),
+    ],
 )
 def test_square_positions_by_hand(ij: tuple[int, int], xy: tuple[float, float]) -> None:
     assert Lattice("square", P_SQ).to_xy(ij) == pytest.approx(xy)
@@ -28,15 +32,16 @@ def test_square_positions_by_hand(ij: tuple[int, int], xy: tuple[float, float]) 
     [
         ((0, 0), (0.0, 0.0)),
         ((0, 3), (3 * P_TRI, 0.0)),
-        ((1, 0), (P_TRI / 2, H)),            # odd rows shifted right by half a pitch
-        ((2, 0), (0.0, 2 * H)),              # even rows are not
+        ((1, 0), (P_TRI / 2, H)),  # odd rows shifted right by half a pitch
+        ((2, 0), (0.0, 2 * H)),  # even rows are not
         ((3, 1), (1.5 * P_TRI, 3 * H)),
-        ((-1, 0), (P_TRI / 2, -H)),          # the shift also holds below row 0
+        ((-1, 0), (P_TRI / 2, -H)),  # the shift also holds below row 0
         ((-2, -1), (-P_TRI, -2 * H)),
     ],
 )
-def test_triangular_rowcol_positions_by_hand(rowcol: tuple[int, int],
-                                             xy: tuple[float, float]) -> None:
+def test_triangular_rowcol_positions_by_hand(
+    rowcol: tuple[int, int], xy: tuple[float, float]
+) -> None:
     lat = Lattice("triangular", P_TRI)
     assert lat.to_xy(lat.rowcol_to_ij(rowcol)) == pytest.approx(xy)
 
@@ -125,8 +130,7 @@ def test_cell_area_and_equality() -> None:
     assert Lattice("square", 3.0) != Lattice("triangular", 3.0)
 
 
-@pytest.mark.parametrize(("kind", "pitch"), [("hexagonal", 1.0), ("square", 0.0),
-                                             ("square", -2.0)])
+@pytest.mark.parametrize(("kind", "pitch"), [("hexagonal", 1.0), ("square", 0.0), ("square", -2.0)])
 def test_bad_lattice_rejected(kind: str, pitch: float) -> None:
     with pytest.raises(ValueError):
         Lattice(kind, pitch)  # type: ignore[arg-type]

@@ -71,9 +71,12 @@ def test_disk_holes_satisfy_the_outline_and_nothing_is_missed(kind: str, half: s
     r = np.arange(-40, 41)
     grid = np.stack(np.meshgrid(r, r, indexing="ij"), -1).reshape(-1, 2)
     g = p.lattice.to_xy(grid)
-    sel = (np.hypot(g[:, 0], g[:, 1]) <= radius)
-    sel &= {"hot": g[:, 1] > lane / 2, "cold": g[:, 1] < -lane / 2,
-            "both": np.abs(g[:, 1]) > lane / 2}[half]
+    sel = np.hypot(g[:, 0], g[:, 1]) <= radius
+    sel &= {
+        "hot": g[:, 1] > lane / 2,
+        "cold": g[:, 1] < -lane / 2,
+        "both": np.abs(g[:, 1]) > lane / 2,
+    }[half]
     assert p.n_holes == int(sel.sum())
     assert np.all(p.has_hole(grid) == sel)
 

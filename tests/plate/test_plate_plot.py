@@ -14,8 +14,9 @@ from tubeclimb.plate.plot import draw_plate, save_plate_png
 
 def test_draw_plate_marks_every_hole(tmp_path: Path) -> None:
     keep = KeepOuts.from_shapes(circles=[(50.0, 50.0, 20.0)], rects=[(0.0, 0.0, 10.0, 10.0)])
-    plate = TubePlate("d", Lattice("square", 27.43), 16.87, PatchOutline(rows=5, columns=6),
-                      keep).with_plugged([[1, 1], [2, 3], [0, 4]])
+    plate = TubePlate(
+        "d", Lattice("square", 27.43), 16.87, PatchOutline(rows=5, columns=6), keep
+    ).with_plugged([[1, 1], [2, 3], [0, 4]])
     fig, ax = plt.subplots()
     draw_plate(ax, plate)
     holes = [c for c in ax.collections if isinstance(c, EllipseCollection)]

@@ -59,13 +59,16 @@ def test_out_of_plate_hole_is_a_one_line_error(tmp_path: Path) -> None:
     assert "'mapped'" in msg and "rows 0..5" in msg and "columns 0..4" in msg
 
 
-@pytest.mark.parametrize(("text", "needle"), [
-    ("row;column\n1;2\n", "line 1: expected the header"),
-    ("row,column\n1,2\n3\n", "line 3: expected two integers"),
-    ("row,column\n1,x\n", "line 2: expected two integers"),
-    ("row,column\n1,2,3\n", "line 2: expected two integers"),
-    ("# only a comment\n", "empty plugging map"),
-])
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ("row;column\n1;2\n", "line 1: expected the header"),
+        ("row,column\n1,2\n3\n", "line 3: expected two integers"),
+        ("row,column\n1,x\n", "line 2: expected two integers"),
+        ("row,column\n1,2,3\n", "line 2: expected two integers"),
+        ("# only a comment\n", "empty plugging map"),
+    ],
+)
 def test_malformed_csv_is_a_one_line_error(tmp_path: Path, text: str, needle: str) -> None:
     with pytest.raises(ConfigError) as err:
         load_plate(write_case(tmp_path, text))

@@ -10,8 +10,11 @@ from tubeclimb.plate import DiskOutline, KeepOuts, Lattice, PatchOutline, TubePl
 
 def make(kind: str, disk: bool, keepouts: KeepOuts | None = None) -> TubePlate:
     lat = Lattice(kind, 24.89)  # type: ignore[arg-type]
-    outline = (DiskOutline(520.0, lane_width=60.0, half="hot") if disk
-               else PatchOutline(rows=12, columns=10))
+    outline = (
+        DiskOutline(520.0, lane_width=60.0, half="hot")
+        if disk
+        else PatchOutline(rows=12, columns=10)
+    )
     return TubePlate(f"{kind}-{disk}", lat, 15.45, outline, keepouts)
 
 

@@ -39,8 +39,9 @@ def test_pybullet_fk_matches_analytic(robot, pb_checker) -> None:
     lf = LEG_INDEX["lf"]
     for j, v in zip((0, 1, 2), (*q, robot.toe_hold_extension / 1000), strict=True):
         p.resetJointState(pb_checker.body, j, v, physicsClientId=pb_checker.cid)
-    tip = p.getLinkState(pb_checker.body, 2, computeForwardKinematics=True,
-                         physicsClientId=pb_checker.cid)[4]
+    tip = p.getLinkState(
+        pb_checker.body, 2, computeForwardKinematics=True, physicsClientId=pb_checker.cid
+    )[4]
     expect = to_world(leg_fk(robot, lf, q)[1], np.array([100.0, -50.0]), 0.7)
     np.testing.assert_allclose(np.array(tip[:2]) * 1000, expect, atol=1e-6)
     assert math.isclose(tip[2] * 1000, -robot.toe_insertion_depth, abs_tol=1e-6)

@@ -39,8 +39,12 @@ def test_constructed_leg_collision(robot) -> None:
     feet = crossing_feet(robot)
     rep = StanceChecker(robot).check(np.zeros(2), 0.0, feet)
     assert not rep.ok[0]
-    assert rep.codes[0].tolist() == [Failure.LEG_COLLISION, Failure.OK, Failure.OK,
-                                     Failure.LEG_COLLISION]
+    assert rep.codes[0].tolist() == [
+        Failure.LEG_COLLISION,
+        Failure.OK,
+        Failure.OK,
+        Failure.LEG_COLLISION,
+    ]
     leg, code = rep.first_failure()
     assert (leg[0], code[0]) == (LF, Failure.LEG_COLLISION)
 
@@ -71,11 +75,15 @@ def test_constructed_body_collision() -> None:
 
 def test_unreachable_and_joint_limit_codes(robot) -> None:
     feet = robot.nominal_feet.copy()
-    feet[RF] = robot.hips[RF] + [400.0, 0.0]                 # beyond 280 mm: unreachable
-    feet[RB] = leg_fk(robot, RB, [-0.3, -1.5])[1]            # hip below -43 deg: limit
+    feet[RF] = robot.hips[RF] + [400.0, 0.0]  # beyond 280 mm: unreachable
+    feet[RB] = leg_fk(robot, RB, [-0.3, -1.5])[1]  # hip below -43 deg: limit
     rep = StanceChecker(robot).check(np.zeros(2), 0.0, feet)
-    assert rep.codes[0].tolist() == [Failure.OK, Failure.UNREACHABLE, Failure.JOINT_LIMIT,
-                                     Failure.OK]
+    assert rep.codes[0].tolist() == [
+        Failure.OK,
+        Failure.UNREACHABLE,
+        Failure.JOINT_LIMIT,
+        Failure.OK,
+    ]
 
 
 def test_batch_equals_single_and_legs_ok(robot) -> None:

@@ -17,7 +17,7 @@ from tubeclimb.robot.workspace import (
     workspace_key,
 )
 
-SQUARE = lattice("square", 27.43)      # CPR1000
+SQUARE = lattice("square", 27.43)  # CPR1000
 TRIANGULAR = lattice("triangular", 24.89)  # AP1000
 
 
@@ -58,7 +58,7 @@ def test_offsets_witnesses_and_mirror_symmetry(robot, square_ws) -> None:
     ws = square_ws
     assert ws.n > 0 and ws.offsets.dtype == np.int64
     assert not np.any(np.all(ws.offsets == 0, axis=1))  # a swing moves the foot
-    assert np.all(ws.leg_valid.any(axis=0))             # union over legs: no unused action
+    assert np.all(ws.leg_valid.any(axis=0))  # union over legs: no unused action
     # Every valid (leg, offset) has a witness foot f: the analytic IK, a method independent of
     # the PyBullet one that produced it, must accept both f and f + v (boundary aside).
     n_ok = n_all = 0

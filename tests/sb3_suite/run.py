@@ -29,9 +29,19 @@ from pathlib import Path
 import stable_baselines3
 
 TEST_FILES = (
-    "test_run", "test_save_load", "test_predict", "test_deterministic", "test_train_eval_mode",
-    "test_callbacks", "test_tensorboard", "test_n_step_replay", "test_custom_policy",
-    "test_cnn", "test_dict_env", "test_identity", "test_spaces",
+    "test_run",
+    "test_save_load",
+    "test_predict",
+    "test_deterministic",
+    "test_train_eval_mode",
+    "test_callbacks",
+    "test_tensorboard",
+    "test_n_step_replay",
+    "test_custom_policy",
+    "test_cnn",
+    "test_dict_env",
+    "test_identity",
+    "test_spaces",
 )
 SELECTION = "DQN or dqn"
 MODES = ("dqn", "md3qn", "md3qn-dueling-double")
@@ -54,34 +64,66 @@ def fetch_tests(cache: Path, version: str) -> Path:
     sdist = cache / "sdist" / f"stable_baselines3-{version}.tar.gz"
     if not sdist.exists():
         subprocess.run(
-            [sys.executable, "-m", "pip", "download", "-q", "--no-deps", "--no-binary", ":all:",
-             f"stable-baselines3=={version}", "-d", str(sdist.parent)],
+            [
+                sys.executable,
+                "-m",
+                "pip",
+                "download",
+                "-q",
+                "--no-deps",
+                "--no-binary",
+                ":all:",
+                f"stable-baselines3=={version}",
+                "-d",
+                str(sdist.parent),
+            ],
             check=True,
         )
     prefix = f"stable_baselines3-{version}/"
     partial = root.with_name(root.name + ".partial")
     with tarfile.open(sdist) as tar:
-        members = [m for m in tar.getmembers() if m.isfile() and (
-            m.name.startswith(prefix + "tests/") or m.name == prefix + "pyproject.toml")]
+        members = [
+            m
+            for m in tar.getmembers()
+            if m.isfile()
+            and (m.name.startswith(prefix + "tests/") or m.name == prefix + "pyproject.toml")
+        ]
         for member in members:
-            member.name = member.name[len(prefix):]
+            member.name = member.name[len(prefix) :]
         tar.extractall(partial, members=members, filter="data")
     partial.rename(root)
     return root
 
 
-def run_mode(root: Path, mode: str, cache: Path, deselect: list[str]) -> tuple[dict[str, str],
-                                                                                float]:
+def run_mode(
+    root: Path, mode: str, cache: Path, deselect: list[str]
+) -> tuple[dict[str, str], float]:
     """Outcome (passed / failed / skipped) of every selected case in one mode, and seconds."""
     report = cache / f"{mode}.xml"
-    env = {**os.environ, "TUBECLIMB_SB3_DROPIN": mode, "OMP_NUM_THREADS": "1",
-           "MKL_NUM_THREADS": "1",
-           "PYTHONPATH": os.pathsep.join(filter(None, [str(PLUGIN_DIR),
-                                                       os.environ.get("PYTHONPATH")]))}
-    command = [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-p",
-               "sb3_dropin", "-k", SELECTION, f"--junitxml={report}",
-               *(f"--deselect={case}" for case in deselect),
-               *(f"tests/{name}.py" for name in TEST_FILES)]
+    env = {
+        **os.environ,
+        "TUBECLIMB_SB3_DROPIN": mode,
+        "OMP_NUM_THREADS": "1",
+        "MKL_NUM_THREADS": "1",
+        "PYTHONPATH": os.pathsep.join(
+            filter(None, [str(PLUGIN_DIR), os.environ.get("PYTHONPATH")])
+        ),
+    }
+    command = [
+        sys.executable,
+        "-m",
+        "pytest",
+        "-q",
+        "-p",
+        "no:cacheprovider",
+        "-p",
+        "sb3_dropin",
+        "-k",
+        SELECTION,
+        f"--junitxml={report}",
+        *(f"--deselect={case}" for case in deselect),
+        *(f"tests/{name}.py" for name in TEST_FILES),
+    ]
     start = time.perf_counter()
     subprocess.run(command, cwd=root, env=env, check=False)
     seconds = time.perf_counter() - start
@@ -130,25 +172,38 @@ def main() -> int:
         "md3qn": baseline,
         "md3qn-dueling-double": [c for c in baseline if c not in NUMERIC_CASES],
     }
-    missing = {mode: [c for c in cases if results[mode].get(c) != "passed"]
-               for mode, cases in required.items()}
+    missing = {
+        mode: [c for c in cases if results[mode].get(c) != "passed"]
+        for mode, cases in required.items()
+    }
 
     print(f"\nstable-baselines3 {version}: DQN cases of {len(TEST_FILES)} test files")
-    summary = {"version": version, "selection": SELECTION, "excluded": list(NUMERIC_CASES),
-               "modes": {}}
+    summary = {
+        "version": version,
+        "selection": SELECTION,
+        "excluded": list(NUMERIC_CASES),
+        "modes": {},
+    }
     for mode in MODES:
         c = counts(results[mode])
-        summary["modes"][mode] = {**c, "seconds": round(seconds[mode], 1),
-                                  "required_not_passed": missing.get(mode, [])}
-        print(f"  {mode:22s} {c['passed']:3d} passed {c['failed']:3d} failed "
-              f"{c['skipped']:3d} skipped  {seconds[mode]:6.1f} s")
+        summary["modes"][mode] = {
+            **c,
+            "seconds": round(seconds[mode], 1),
+            "required_not_passed": missing.get(mode, []),
+        }
+        print(
+            f"  {mode:22s} {c['passed']:3d} passed {c['failed']:3d} failed "
+            f"{c['skipped']:3d} skipped  {seconds[mode]:6.1f} s"
+        )
     (cache / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     failed = False
     for mode, cases in missing.items():
         for case in cases:
             failed = True
-            print(f"FAIL {mode}: {case} passes with SB3's DQN, not here "
-                  f"({results[mode].get(case, 'not run')})")
+            print(
+                f"FAIL {mode}: {case} passes with SB3's DQN, not here "
+                f"({results[mode].get(case, 'not run')})"
+            )
     if not baseline:
         print("FAIL: no case passed with SB3's DQN (broken setup?)")
         failed = True

@@ -31,7 +31,10 @@ MODES: dict[str, dict[str, bool] | None] = {
     "dqn": None,
     "md3qn": {"dueling": False, "double_q": False, "use_masking": False, "per_leg": False},
     "md3qn-dueling-double": {
-        "dueling": True, "double_q": True, "use_masking": False, "per_leg": False,
+        "dueling": True,
+        "double_q": True,
+        "use_masking": False,
+        "per_leg": False,
     },
 }
 

@@ -56,8 +56,9 @@ class LegReplayBuffer(ReplayBuffer):
         )
         if swing_slice is not None and optimize_memory_usage:
             raise ValueError("per-leg sampling does not support optimize_memory_usage")
-        self.swing_slice = None if swing_slice is None else (int(swing_slice[0]),
-                                                             int(swing_slice[1]))
+        self.swing_slice = (
+            None if swing_slice is None else (int(swing_slice[0]), int(swing_slice[1]))
+        )
         self.legs = np.zeros((self.buffer_size, self.n_envs), dtype=np.int8)
 
     def add(
@@ -126,13 +127,15 @@ class LegReplayBuffer(ReplayBuffer):
             env_indices = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))
         return self._samples_at(batch_inds, env_indices, env)
 
-    def _samples_at(self, batch_inds: np.ndarray, env_indices: np.ndarray,
-                    env: VecNormalize | None) -> Any:
+    def _samples_at(
+        self, batch_inds: np.ndarray, env_indices: np.ndarray, env: VecNormalize | None
+    ) -> Any:
         """The samples of rows ``batch_inds`` of environments ``env_indices``."""
         return ReplayBufferSamples(*self._rows(batch_inds, env_indices, env))
 
-    def _rows(self, batch_inds: np.ndarray, env_indices: np.ndarray, env: VecNormalize | None
-              ) -> tuple[th.Tensor, th.Tensor, th.Tensor, th.Tensor, th.Tensor]:
+    def _rows(
+        self, batch_inds: np.ndarray, env_indices: np.ndarray, env: VecNormalize | None
+    ) -> tuple[th.Tensor, th.Tensor, th.Tensor, th.Tensor, th.Tensor]:
         """(observations, actions, next observations, dones, rewards) of the rows, as tensors."""
         if self.optimize_memory_usage:
             next_obs = self.observations[(batch_inds + 1) % self.buffer_size, env_indices, :]
@@ -194,8 +197,9 @@ class MaskableReplayBuffer(LegReplayBuffer):
         """(n_envs, N) bool from ``info["action_mask"]``; missing is an error, never all-True."""
         return masks_from_infos(infos, self.n_envs, self.n_actions)
 
-    def _samples_at(self, batch_inds: np.ndarray, env_indices: np.ndarray,
-                    env: VecNormalize | None) -> MaskableReplayBufferSamples:
+    def _samples_at(
+        self, batch_inds: np.ndarray, env_indices: np.ndarray, env: VecNormalize | None
+    ) -> MaskableReplayBufferSamples:
         """:class:`LegReplayBuffer`'s samples plus the next-state masks of the same rows."""
         return MaskableReplayBufferSamples(
             *self._rows(batch_inds, env_indices, env),

@@ -254,7 +254,11 @@ class MD3QN(DQN):
     # ------------------------------------------------------------------ setup
     def _setup_model(self) -> None:
         self.per_leg, self.swing_slice, self.leg_batches = resolved_leg_options(
-            self.per_leg, self.swing_slice, self.share_trunk, self.leg_batches, self.env,
+            self.per_leg,
+            self.swing_slice,
+            self.share_trunk,
+            self.leg_batches,
+            self.env,
             self.observation_space,
         )  # before the buffers, which read them
         self.mask_slice = checked_mask_slice(
@@ -271,8 +275,10 @@ class MD3QN(DQN):
             self._require_buffer(masked_buffer, "use_masking", "it stores next-state masks")
         if self.trains_per_leg:
             self._require_buffer(LegReplayBuffer, "leg_batches", "it samples one leg")
-            self.replay_buffer_kwargs = {**self.replay_buffer_kwargs,
-                                         "swing_slice": self.swing_slice}
+            self.replay_buffer_kwargs = {
+                **self.replay_buffer_kwargs,
+                "swing_slice": self.swing_slice,
+            }
         super()._setup_model()
         # Loading copies weights into these same tensors, so the lists stay valid.
         self._online_parameters: list[th.Tensor] = list(self.q_net.parameters())
@@ -308,8 +314,12 @@ class MD3QN(DQN):
             raise ValueError(f"{flag} needs a {cls.__name__} ({why})")
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_online_parameters", "_target_parameters",
-                "_lazy_targets"]
+        return [
+            *super()._excluded_save_params(),
+            "_online_parameters",
+            "_target_parameters",
+            "_lazy_targets",
+        ]
 
     # ----------------------------------------------------------------- acting
     def predict(
@@ -326,8 +336,16 @@ class MD3QN(DQN):
         masks = acting_masks(observation, action_masks, self.use_masking, self.mask_slice)
         if deterministic:
             return self.policy.predict(observation, state, episode_start, True, action_masks=masks)
-        return epsilon_greedy(self.policy, self.action_space, observation, state, episode_start,
-                              masks, self.exploration_rate, self.exploration_per_env)
+        return epsilon_greedy(
+            self.policy,
+            self.action_space,
+            observation,
+            state,
+            episode_start,
+            masks,
+            self.exploration_rate,
+            self.exploration_per_env,
+        )
 
     def _store_transition(
         self,
@@ -495,4 +513,3 @@ class MD3QN(DQN):
             reset_num_timesteps=reset_num_timesteps,
             progress_bar=progress_bar,
         )
-

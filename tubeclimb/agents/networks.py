@@ -70,7 +70,8 @@ class LegQHead(nn.Module):
             return
         #: leg k's network: its hidden layers unless shared, and its output layer
         self.legs = nn.ModuleList(
-            nn.Sequential(nn.Linear(last, n_out)) if self.share_trunk
+            nn.Sequential(nn.Linear(last, n_out))
+            if self.share_trunk
             else nn.Sequential(*create_mlp(features_dim, n_out, net_arch, activation_fn))
             for _ in range(n_legs)
         )

@@ -26,8 +26,9 @@ import torch as th
 class LazyLegTargets:
     """Pending Polyak steps of K (online, target) parameter lists, one pair per leg."""
 
-    def __init__(self, online: list[list[th.Tensor]], target: list[list[th.Tensor]],
-                 tau: float) -> None:
+    def __init__(
+        self, online: list[list[th.Tensor]], target: list[list[th.Tensor]], tau: float
+    ) -> None:
         if len(online) != len(target):
             raise ValueError("one online and one target parameter list per leg")
         self.online = online

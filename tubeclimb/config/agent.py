@@ -281,6 +281,8 @@ def check_device(value: str) -> str:
     elif device.type not in ("cpu", "cuda", "mps"):
         raise ValueError(f"device type {device.type!r} is not supported {allowed}")
     return name
+
+
 _SCHEMAS: dict[str, type[DQNFamilyConfig] | type[MaskablePPOConfig]] = {
     "md3qn": DQNFamilyConfig,
     "maskable_ppo": MaskablePPOConfig,
@@ -326,7 +328,7 @@ def resolve_agent_data(path: str | Path) -> dict[str, Any]:
     while True:
         key = file.resolve()
         if key in chain:
-            loop = " -> ".join(p.name for p in [*chain[chain.index(key):], key])
+            loop = " -> ".join(p.name for p in [*chain[chain.index(key) :], key])
             raise ConfigError(f"{file}: {BASE_KEY}: cycle of base configs ({loop})")
         chain.append(key)
         data = load_yaml(file)

@@ -62,8 +62,7 @@ def _bool_where_number(annotation: Any, value: Any) -> bool:
     if isinstance(value, bool):
         return _is_numeric(annotation)
     if origin in (typing.Union, types.UnionType):
-        return any(_bool_where_number(member, value) for member in args
-                   if member is not type(None))
+        return any(_bool_where_number(member, value) for member in args if member is not type(None))
     if origin in (tuple, list, set, frozenset) and isinstance(value, list | tuple):
         if origin is tuple and args and args[-1] is not Ellipsis:
             return any(_bool_where_number(a, v) for a, v in zip(args, value, strict=False))
@@ -121,7 +120,8 @@ class UniqueKeyLoader(yaml.SafeLoader):
                 if duplicate:
                     first = seen[key].start_mark.line + 1
                     raise ConstructorError(
-                        None, None,
+                        None,
+                        None,
                         f"duplicate key {key!r} (first given on line {first}; allowed: each key "
                         "once per mapping)",
                         key_node.start_mark,
@@ -156,13 +156,16 @@ def read_text(path: str | Path, what: str = "file") -> str:
     except OSError as exc:
         raise ConfigError(f"{file}: cannot read {what}: {exc.strerror or exc}") from None
     if b"\x00" in data:
-        raise ConfigError(f"{file}: not a text file (it holds NUL bytes; allowed: a UTF-8 "
-                          f"text {what})")
+        raise ConfigError(
+            f"{file}: not a text file (it holds NUL bytes; allowed: a UTF-8 text {what})"
+        )
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise ConfigError(f"{file}: not a UTF-8 text file (byte 0x{data[exc.start]:02x} at "
-                          f"offset {exc.start}; allowed: a UTF-8 text {what})") from None
+        raise ConfigError(
+            f"{file}: not a UTF-8 text file (byte 0x{data[exc.start]:02x} at "
+            f"offset {exc.start}; allowed: a UTF-8 text {what})"
+        ) from None
 
 
 def load_yaml(path: str | Path) -> dict[str, Any]:
@@ -186,8 +189,9 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
 
 
 def _key_path(loc: tuple[Any, ...]) -> str:
-    parts = [str(p) for p in loc
-             if not (isinstance(p, str) and p.startswith(TRANSPARENT_TAG_PREFIX))]
+    parts = [
+        str(p) for p in loc if not (isinstance(p, str) and p.startswith(TRANSPARENT_TAG_PREFIX))
+    ]
     return ".".join(parts) or "<top level>"
 
 

@@ -26,7 +26,8 @@ class LatticeConfig(StrictModel):
     """The drilling pattern."""
 
     kind: Literal["square", "triangular"] = Field(
-        description="square (a2 = (0, p)) or triangular 60 deg (a2 = (p/2, p*sqrt(3)/2))")
+        description="square (a2 = (0, p)) or triangular 60 deg (a2 = (p/2, p*sqrt(3)/2))"
+    )
     pitch: float = Field(gt=0, description="centre distance of neighbouring holes, mm")
 
 
@@ -45,8 +46,10 @@ class PatchOutlineConfig(StrictModel):
         by_size = self.width is not None and self.height is not None
         given = [k for k in ("rows", "columns", "width", "height") if getattr(self, k) is not None]
         if by_count == by_size or len(given) != 2:
-            raise ValueError("give either rows and columns, or width and height (mm); "
-                             f"got {', '.join(given) or 'none of them'}")
+            raise ValueError(
+                "give either rows and columns, or width and height (mm); "
+                f"got {', '.join(given) or 'none of them'}"
+            )
         return self
 
 
@@ -54,12 +57,19 @@ class DiskOutlineConfig(StrictModel):
     """A full SG tube sheet: a disk of holes cut by the divider lane (along x, through 0)."""
 
     kind: Literal["sg_disk"]
-    radius: float = Field(gt=0, description="tube-field radius: largest hole-centre distance "
-                                            "from the sheet centre, mm")
-    lane_width: float = Field(0.0, ge=0, description="width of the tube-free divider lane, mm "
-                                                     "(no hole centre with |y| <= lane_width/2)")
+    radius: float = Field(
+        gt=0,
+        description="tube-field radius: largest hole-centre distance from the sheet centre, mm",
+    )
+    lane_width: float = Field(
+        0.0,
+        ge=0,
+        description="width of the tube-free divider lane, mm "
+        "(no hole centre with |y| <= lane_width/2)",
+    )
     half: Literal["hot", "cold", "both"] = Field(
-        "hot", description="hot half (y > 0), cold half (y < 0) or both")
+        "hot", description="hot half (y > 0), cold half (y < 0) or both"
+    )
     rim_width: float = Field(0.0, ge=0, description="tube-free ring outside the tube field, mm")
 
     @field_validator("lane_width")
@@ -67,8 +77,9 @@ class DiskOutlineConfig(StrictModel):
     def _lane_fits(cls, value: float, info: ValidationInfo) -> float:
         radius = info.data.get("radius")
         if radius is not None and value / 2 >= radius:
-            raise ValueError(f"lane_width must be smaller than the tube-field diameter "
-                             f"{2 * radius} mm")
+            raise ValueError(
+                f"lane_width must be smaller than the tube-field diameter {2 * radius} mm"
+            )
         return value
 
 
@@ -94,15 +105,20 @@ class RandomPlugging(StrictModel):
     kind: Literal["random"]
     fraction: float = Field(ge=0, le=1, description="share of holes plugged (0..1)")
     mode: Literal["uniform", "clustered", "periphery"] = Field(
-        "uniform", description="uniform, clustered around random centres, or near edge/lane")
-    seed: int = Field(0, ge=0, description="seed of numpy's default_rng (>= 0): same seed, "
-                                           "same plate")
-    n_clusters: int | None = Field(None, ge=1, description="clustered: number of centres "
-                                                           "(default one per 15 plugged holes)")
-    cluster_radius: float | None = Field(None, gt=0, description="clustered: Gaussian spread "
-                                                                 "around a centre, mm")
-    edge_scale: float | None = Field(None, gt=0, description="periphery: decay length of the "
-                                                             "weight from edge and lane, mm")
+        "uniform", description="uniform, clustered around random centres, or near edge/lane"
+    )
+    seed: int = Field(
+        0, ge=0, description="seed of numpy's default_rng (>= 0): same seed, same plate"
+    )
+    n_clusters: int | None = Field(
+        None, ge=1, description="clustered: number of centres (default one per 15 plugged holes)"
+    )
+    cluster_radius: float | None = Field(
+        None, gt=0, description="clustered: Gaussian spread around a centre, mm"
+    )
+    edge_scale: float | None = Field(
+        None, gt=0, description="periphery: decay length of the weight from edge and lane, mm"
+    )
 
 
 PluggingConfig = Annotated[NoPlugging | MapPlugging | RandomPlugging, Field(discriminator="kind")]
@@ -144,10 +160,12 @@ class PlateConfig(StrictModel):
     name: str = Field(min_length=1, description="plate name used in messages and run folders")
     description: str = Field("", description="free text: source of the figures")
     lattice: LatticeConfig
-    hole_diameter: float = Field(gt=0, description="hole diameter (= tube inner diameter), mm; "
-                                                   "smaller than the pitch")
+    hole_diameter: float = Field(
+        gt=0, description="hole diameter (= tube inner diameter), mm; smaller than the pitch"
+    )
     tube_od: float | None = Field(
-        None, gt=0, description="tube outer diameter, mm (information; hole < tube_od < pitch)")
+        None, gt=0, description="tube outer diameter, mm (information; hole < tube_od < pitch)"
+    )
     outline: OutlineConfig
     plugging: PluggingConfig = Field(default_factory=lambda: NoPlugging(kind="none"))
     keepouts: tuple[KeepOutConfig, ...] = Field((), description="zones no foot or leg may enter")
@@ -157,8 +175,9 @@ class PlateConfig(StrictModel):
     def _hole_fits_pitch(cls, value: float, info: ValidationInfo) -> float:
         lattice = info.data.get("lattice")
         if lattice is not None and value >= lattice.pitch:
-            raise ValueError(f"hole_diameter must be smaller than lattice.pitch = "
-                             f"{lattice.pitch} mm")
+            raise ValueError(
+                f"hole_diameter must be smaller than lattice.pitch = {lattice.pitch} mm"
+            )
         return value
 
     @field_validator("tube_od")
@@ -166,10 +185,14 @@ class PlateConfig(StrictModel):
     def _od_exceeds_hole(cls, value: float | None, info: ValidationInfo) -> float | None:
         hole = info.data.get("hole_diameter")
         if value is not None and hole is not None and value <= hole:
-            raise ValueError(f"tube_od must be greater than hole_diameter = {hole} mm "
-                             "(the hole is the tube's bore)")
+            raise ValueError(
+                f"tube_od must be greater than hole_diameter = {hole} mm "
+                "(the hole is the tube's bore)"
+            )
         lattice = info.data.get("lattice")
         if value is not None and lattice is not None and value >= lattice.pitch:
-            raise ValueError(f"tube_od must be smaller than lattice.pitch = {lattice.pitch} mm "
-                             "(neighbouring tubes cannot overlap)")
+            raise ValueError(
+                f"tube_od must be smaller than lattice.pitch = {lattice.pitch} mm "
+                "(neighbouring tubes cannot overlap)"
+            )
         return value

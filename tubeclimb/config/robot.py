@@ -95,7 +95,8 @@ class SpeedsConfig(StrictModel):
     """
 
     max_joint_speed_rad_s: Positive = Field(
-        1.0, description="top speed of every hip and knee joint, rad/s")
+        1.0, description="top speed of every hip and knee joint, rad/s"
+    )
     toe_speed_mm_s: Positive = Field(20.0, description="top speed of the prismatic toe, mm/s")
 
 
@@ -119,8 +120,10 @@ class RobotConfig(StrictModel):
     # Excluded from model_dump: the speeds do not change any geometry, so they must not change
     # Robot.config_hash and invalidate the workspace caches keyed by it.
     speeds: SpeedsConfig = Field(
-        default_factory=SpeedsConfig, exclude=True,
-        description="actuator speeds for duration estimates (rad/s, mm/s)")
+        default_factory=SpeedsConfig,
+        exclude=True,
+        description="actuator speeds for duration estimates (rad/s, mm/s)",
+    )
 
     @model_validator(mode="after")
     def _nominal_stance_reachable(self) -> RobotConfig:
@@ -152,8 +155,9 @@ def leg_ik(leg: LegConfig, feet: np.ndarray) -> tuple[np.ndarray, np.ndarray, np
     dy = pts[:, 1] - leg.hip[1]
     c = (dx * dx + dy * dy - leg.link1**2 - leg.link2**2) / (2 * leg.link1 * leg.link2)
     in_reach = np.abs(c) <= 1.0
-    q2 = np.where(in_reach, np.copysign(np.arccos(np.clip(c, -1.0, 1.0)), leg.knee_limits[0]),
-                  np.nan)
+    q2 = np.where(
+        in_reach, np.copysign(np.arccos(np.clip(c, -1.0, 1.0)), leg.knee_limits[0]), np.nan
+    )
     q1 = np.arctan2(dy, dx) - np.arctan2(leg.link2 * np.sin(q2), leg.link1 + leg.link2 * np.cos(q2))
     lo, hi = leg.hip_limits
     q1 = lo + np.mod(q1 - lo, 2 * math.pi)

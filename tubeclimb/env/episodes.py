@@ -129,8 +129,7 @@ class EpisodeSampler:
         base = self.start_base(feet_xy, centred, plate)
         return None if base is None else (base, feet_ij)
 
-    def start_base(self, feet_xy: FloatArray, centred: FloatArray, plate: Any
-                   ) -> FloatArray | None:
+    def start_base(self, feet_xy: FloatArray, centred: FloatArray, plate: Any) -> FloatArray | None:
         """The start base of feet ``feet_xy`` (4, 2) around ``centred`` (mm), or None (numpy,
         :mod:`tubeclimb.env.support`)."""
         # A centred base has margin 0 in every support triangle (it lies on both diagonals):
@@ -195,7 +194,10 @@ class EpisodeSampler:
         )
 
     def _sample_on(
-        self, plate: Any, seed: int | None, rng: np.random.Generator,
+        self,
+        plate: Any,
+        seed: int | None,
+        rng: np.random.Generator,
         accept: Callable[[EpisodeSpec, Any], bool] | None,
     ) -> EpisodeSpec | None:
         """An episode on ``plate`` within ``start_goal.max_tries`` draws, or None."""

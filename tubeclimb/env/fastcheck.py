@@ -80,8 +80,15 @@ def build_leg_tables(
         ok = checker.legs_ok(-pts, 0.0, feet, legs=(leg,)).reshape(n + 1, n + 1)
         certain[leg] = ok[:-1, :-1] & ok[1:, :-1] & ok[:-1, 1:] & ok[1:, 1:]
         foot = origins[leg] + centres
-        sol = ik_arrays(rb.hips[leg], rb.link1[leg], rb.link2[leg], rb.knee_sign[leg],
-                        rb.hip_limits[leg], rb.knee_limits[leg], foot)
+        sol = ik_arrays(
+            rb.hips[leg],
+            rb.link1[leg],
+            rb.link2[leg],
+            rb.knee_sign[leg],
+            rb.hip_limits[leg],
+            rb.knee_limits[leg],
+            foot,
+        )
         knee, _ = fk_arrays(rb.hips[leg], rb.link1[leg], rb.link2[leg], np.nan_to_num(sol.q))
         xs = np.stack([np.full(len(foot), rb.hips[leg][0]), knee[:, 0], foot[:, 0]], axis=-1)
         front = rb.hips[leg][0] > 0
@@ -99,8 +106,14 @@ class TableFeasibility:
     """
 
     def __init__(
-        self, robot: Any, checker: Any, yaw: float, cell: float = 0.5,
-        cache_dir: Path | None = None, exact: Any = None, keepouts: Any = None,
+        self,
+        robot: Any,
+        checker: Any,
+        yaw: float,
+        cell: float = 0.5,
+        cache_dir: Path | None = None,
+        exact: Any = None,
+        keepouts: Any = None,
         keepout_radius: float = np.inf,
     ) -> None:
         self.robot = robot
@@ -120,9 +133,7 @@ class TableFeasibility:
             self.origins, self.certain, self.extent = build_leg_tables(robot, checker, cell)
             path.parent.mkdir(parents=True, exist_ok=True)
             tmp = path.with_suffix(".tmp.npz")
-            np.savez_compressed(
-                tmp, origins=self.origins, certain=self.certain, extent=self.extent
-            )
+            np.savez_compressed(tmp, origins=self.origins, certain=self.certain, extent=self.extent)
             tmp.replace(path)
         self.size = self.certain.shape[1]
         self.clearance = 2.0 * robot.link_radius + checker.margin_mm
@@ -159,8 +170,15 @@ class TableFeasibility:
         for leg in range(4):
             ix, iy = np.nonzero(self.certain[leg])
             foot = self.origins[leg] + (np.stack([ix, iy], axis=-1) + 0.5) * self.cell
-            sol = ik_arrays(rb.hips[leg], rb.link1[leg], rb.link2[leg], rb.knee_sign[leg],
-                            rb.hip_limits[leg], rb.knee_limits[leg], foot)
+            sol = ik_arrays(
+                rb.hips[leg],
+                rb.link1[leg],
+                rb.link2[leg],
+                rb.knee_sign[leg],
+                rb.hip_limits[leg],
+                rb.knee_limits[leg],
+                foot,
+            )
             knee, _ = fk_arrays(rb.hips[leg], rb.link1[leg], rb.link2[leg], np.nan_to_num(sol.q))
             pts = np.vstack([foot, knee, rb.hips[leg][None]])
             boxes.append((pts.min(axis=0) - self.cell, pts.max(axis=0) + self.cell))
@@ -205,8 +223,9 @@ class TableFeasibility:
         are evaluated in one stacked array call.
         """
         rb = self.robot
-        sol = ik_arrays(rb.hips, rb.link1, rb.link2, rb.knee_sign, rb.hip_limits,
-                        rb.knee_limits, foot_b)
+        sol = ik_arrays(
+            rb.hips, rb.link1, rb.link2, rb.knee_sign, rb.hip_limits, rb.knee_limits, foot_b
+        )
         knee, _ = fk_arrays(rb.hips, rb.link1, rb.link2, np.nan_to_num(sol.q))
         pts = np.stack([np.broadcast_to(rb.hips, knee.shape), knee, foot_b], axis=2)  # R,4,3,2
         ia, sa, ib, sb = self._link_pairs

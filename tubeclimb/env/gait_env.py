@@ -117,7 +117,8 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         self._bound = float(np.hypot(x1 - x0, y1 - y0) / self.pitch + 30.0)
         self._use_world(self.world)
         self._stable_margin = (
-            task.stable_margin_mm if task.stable_margin_mm is not None
+            task.stable_margin_mm
+            if task.stable_margin_mm is not None
             else task.stability_threshold_mm
         )
         self._monitor = OscillationMonitor(task.termination)
@@ -281,11 +282,22 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         target = table.base_target[a].copy()
         numbers = self._numbers
         feet_new = self._feet_xy.copy()  # updated for the move below
-        trajectory, deviations = split_trajectory(step_geometry_nb(
-            self._base, self._goal, self._line_dir, self._start, feet_new, k, new_ij,
-            self.oracle.basis, target, self._leg_offsets[k], self.world.planner.trajectory_step,
-            numbers,
-        ))
+        trajectory, deviations = split_trajectory(
+            step_geometry_nb(
+                self._base,
+                self._goal,
+                self._line_dir,
+                self._start,
+                feet_new,
+                k,
+                new_ij,
+                self.oracle.basis,
+                target,
+                self._leg_offsets[k],
+                self.world.planner.trajectory_step,
+                numbers,
+            )
+        )
         progress, d_max, margin, l_cb, l_cl, dist, stride = numbers.tolist()
         info: dict[str, Any] = {}
         if task.verify_with_pybullet:
@@ -319,18 +331,20 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
             self._metrics.pybullet_rejections += 1
         terminated = reason is not None
         truncated = not terminated and self._steps >= task.termination.max_steps
-        info.update({
-            "action_mask": self._table.action_mask(),
-            "swing_leg": nxt,
-            "stride_length": stride,
-            "stability_margin": margin,
-            "stable": margin >= self._stable_margin,
-            # (x, y) pairs, mm: a tuple, not an array, because its length varies from step to
-            # step and gymnasium's vector envs stack array infos into one fixed-shape array.
-            "base_trajectory": tuple(map(tuple, trajectory.tolist())),
-            "reward_terms": terms.as_dict(),
-            "distance_to_goal": dist,
-        })
+        info.update(
+            {
+                "action_mask": self._table.action_mask(),
+                "swing_leg": nxt,
+                "stride_length": stride,
+                "stability_margin": margin,
+                "stable": margin >= self._stable_margin,
+                # (x, y) pairs, mm: a tuple, not an array, because its length varies from step to
+                # step and gymnasium's vector envs stack array infos into one fixed-shape array.
+                "base_trajectory": tuple(map(tuple, trajectory.tolist())),
+                "reward_terms": terms.as_dict(),
+                "distance_to_goal": dist,
+            }
+        )
         if terminated or truncated:
             self._finish(info, TRUNCATED if reason is None else reason)  # terminated: a reason
         return self._obs(), float(reward), terminated, truncated, info
@@ -351,16 +365,23 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         from tubeclimb.env.render import Scene
 
         return Scene(
-            plate=self._plate, robot=self.world.robot, base=self._base.copy(), yaw=self.yaw,
-            feet_xy=self._feet_xy.copy(), swing=self._swing, goal=self._goal.copy(),
-            start=self._start.copy(), trace=np.asarray(self._trace),
+            plate=self._plate,
+            robot=self.world.robot,
+            base=self._base.copy(),
+            yaw=self.yaw,
+            feet_xy=self._feet_xy.copy(),
+            swing=self._swing,
+            goal=self._goal.copy(),
+            start=self._start.copy(),
+            trace=np.asarray(self._trace),
             title=f"{self.task.name}: step {self._steps}",
         )
 
     # ------------------------------------------------------------------ internals
     def _evaluate(self) -> LandingTable:
-        return self.oracle.evaluate(self._plate, self._base, self._feet, self._swing, self._goal,
-                                    self._feet_xy)
+        return self.oracle.evaluate(
+            self._plate, self._base, self._feet, self._swing, self._goal, self._feet_xy
+        )
 
     def _start_ok(self, spec: EpisodeSpec, plate: Any) -> bool:
         """A start is usable when the first swing leg has a landable foot-point."""
@@ -372,8 +393,18 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         """The observation of the state (:mod:`tubeclimb.env.observation`), compiled."""
         assert self._table is not None
         obs = np.empty(self.observation_space.shape, dtype=np.float32)
-        build_observation_nb(obs, self._base, self._cos_yaw, self._sin_yaw, self._goal,
-                             self._feet_xy, self._swing, self._table.mask, self.pitch, self._bound)
+        build_observation_nb(
+            obs,
+            self._base,
+            self._cos_yaw,
+            self._sin_yaw,
+            self._goal,
+            self._feet_xy,
+            self._swing,
+            self._table.mask,
+            self.pitch,
+            self._bound,
+        )
         obs[2], obs[3] = self._heading_cs  # yaw modulo the lattice symmetry: (1, 0) at yaw 0
         return obs
 
@@ -382,8 +413,7 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         assert self._table is not None
         penalty = -self.task.reward.invalid_action_penalty
         self._metrics.record_invalid(penalty)
-        reason = "out of range" if not (0 <= a < self.n_actions) else (
-            self._table_reason(a))
+        reason = "out of range" if not (0 <= a < self.n_actions) else (self._table_reason(a))
         info: dict[str, Any] = {
             "action_mask": self._table.action_mask(),
             "swing_leg": self._swing,

@@ -48,8 +48,15 @@ from tubeclimb.env.support import (
 from tubeclimb.planners.base_motion import BatchPlan
 from tubeclimb.protocols import CheckerLike, LatticeLike, PlannerLike, PlateLike
 
-__all__ = ["LandingOracle", "LandingTable", "PlateCodes", "Reason", "StanceFeasibility",
-           "memo_entry", "plan_landing_motions"]
+__all__ = [
+    "LandingOracle",
+    "LandingTable",
+    "PlateCodes",
+    "Reason",
+    "StanceFeasibility",
+    "memo_entry",
+    "plan_landing_motions",
+]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -108,12 +115,29 @@ class LandingTable:
     environment itself only needs the chosen action's.
     """
 
-    __slots__ = ("swing", "mask", "reasons", "desired", "base_target", "n_landable", "_origin",
-                 "_offsets", "_targets")
+    __slots__ = (
+        "swing",
+        "mask",
+        "reasons",
+        "desired",
+        "base_target",
+        "n_landable",
+        "_origin",
+        "_offsets",
+        "_targets",
+    )
 
-    def __init__(self, swing: int, mask: NDArray[np.bool_], reasons: NDArray[np.int8],
-                 origin_ij: IntArray, offsets: IntArray, desired: FloatArray,
-                 base_target: FloatArray, n_landable: int | None = None) -> None:
+    def __init__(
+        self,
+        swing: int,
+        mask: NDArray[np.bool_],
+        reasons: NDArray[np.int8],
+        origin_ij: IntArray,
+        offsets: IntArray,
+        desired: FloatArray,
+        base_target: FloatArray,
+        n_landable: int | None = None,
+    ) -> None:
         self.swing = swing
         self.mask = mask
         #: the number of landable actions (0: the swing leg is stuck)
@@ -163,9 +187,7 @@ class StanceFeasibility:
     def legs_ok(self, points: FloatArray, feet: FloatArray) -> NDArray[np.bool_]:
         """Feasibility (U, M) of U stances (feet (U, 4, 2)) at M base positions each."""
         u, m = points.shape[:2]
-        rep = self.checker.check(
-            points.reshape(u * m, 2), self.yaw, np.repeat(feet, m, axis=0)
-        )
+        rep = self.checker.check(points.reshape(u * m, 2), self.yaw, np.repeat(feet, m, axis=0))
         return rep.ok.reshape(u, m)
 
 
@@ -186,8 +208,11 @@ class PlateCodes:
         self.shape = hi - lo + 1
         codes = np.full(tuple(self.shape), Reason.NO_HOLE, dtype=np.int8)
         rel = holes - lo
-        code = np.where(plate.is_plugged(holes), Reason.PLUGGED,
-                        np.where(plate.in_keepout(holes), Reason.KEEP_OUT, Reason.LANDABLE))
+        code = np.where(
+            plate.is_plugged(holes),
+            Reason.PLUGGED,
+            np.where(plate.in_keepout(holes), Reason.KEEP_OUT, Reason.LANDABLE),
+        )
         codes[rel[:, 0], rel[:, 1]] = code
         self.codes = codes
 
@@ -202,8 +227,9 @@ class PlateCodes:
         return out
 
 
-def memo_entry(rel: NDArray[np.int8], target: FloatArray, ref: FloatArray
-               ) -> tuple[IntArray, FloatArray]:
+def memo_entry(
+    rel: NDArray[np.int8], target: FloatArray, ref: FloatArray
+) -> tuple[IntArray, FloatArray]:
     """The memo's arrays of a relative table: landable actions (``rel == 0``) and their targets
     relative to the swing foot ``ref`` (mm)."""
     landable = np.flatnonzero(rel == 0)
@@ -296,8 +322,9 @@ class LandingOracle:
             return True
         return bool(ko.distance(base) > self.keepout_radius)
 
-    def destination(self, base: FloatArray, goal: FloatArray, ref_ij: IntArray
-                    ) -> tuple[FloatArray, tuple]:
+    def destination(
+        self, base: FloatArray, goal: FloatArray, ref_ij: IntArray
+    ) -> tuple[FloatArray, tuple]:
         """The motion destination of the base planner, and its key relative to ``ref_ij``.
 
         A goal farther than ``near_goal`` mm is seen through its direction, rounded to one of
@@ -321,7 +348,12 @@ class LandingOracle:
         return dest, (1, int(rel[0]), int(rel[1]))
 
     def evaluate(
-        self, plate: PlateLike, base: FloatArray, feet_ij: IntArray, swing: int, goal: FloatArray,
+        self,
+        plate: PlateLike,
+        base: FloatArray,
+        feet_ij: IntArray,
+        swing: int,
+        goal: FloatArray,
         feet_xy: FloatArray | None = None,
     ) -> LandingTable:
         """The landing table of the state (base mm, feet ij, swing leg) toward ``goal`` (mm).
@@ -352,31 +384,37 @@ class LandingOracle:
         reasons[blocked] = plate_codes[blocked]
         mask = reasons == Reason.LANDABLE
         target[~mask] = np.nan
-        return LandingTable(swing, mask, reasons, feet_ij[swing].copy(), self.offsets, desired,
-                            target)
+        return LandingTable(
+            swing, mask, reasons, feet_ij[swing].copy(), self.offsets, desired, target
+        )
 
     @staticmethod
-    def memo_key(base: FloatArray, ref: FloatArray, feet_ij: IntArray, swing: int,
-                  dest_key: tuple) -> tuple[int, ...]:
+    def memo_key(
+        base: FloatArray, ref: FloatArray, feet_ij: IntArray, swing: int, dest_key: tuple
+    ) -> tuple[int, ...]:
         """The relative state as 14 integers: the swing leg, the feet relative to the swing
         foot (8), the base relative to it (2, in units of 1 / ``KEY_SCALE`` mm) and the
         destination key padded to 3 (the layout
         :func:`tubeclimb.env.compiled.memo_key.memo_key_nb` returns)."""
         (bx, by), (rx, ry) = base.tolist(), ref.tolist()  # floats: numpy scalars are slow
-        rel_base = (round((bx - rx) * KEY_SCALE + KEY_SHIFT),
-                    round((by - ry) * KEY_SCALE + KEY_SHIFT))
+        rel_base = (
+            round((bx - rx) * KEY_SCALE + KEY_SHIFT),
+            round((by - ry) * KEY_SCALE + KEY_SHIFT),
+        )
         rel_feet = (feet_ij - feet_ij[swing]).ravel().tolist()
         return (swing, *rel_feet, *rel_base, *dest_key, *(0,) * (3 - len(dest_key)))
 
-    def _store(self, key: tuple, rel: NDArray[np.int8], target: FloatArray, ref: FloatArray
-               ) -> None:
+    def _store(
+        self, key: tuple, rel: NDArray[np.int8], target: FloatArray, ref: FloatArray
+    ) -> None:
         """Memoise a relative table: its reasons, landable actions and their relative targets."""
         if len(self.memo) >= self.max_memo:
             self.memo.clear()
         self.memo[key] = (rel, *memo_entry(rel, target, ref))
 
-    def _lookup(self, base: FloatArray, feet_ij: IntArray, swing: int, goal: FloatArray
-                ) -> tuple[FloatArray, FloatArray, bool, tuple | None, tuple | None]:
+    def _lookup(
+        self, base: FloatArray, feet_ij: IntArray, swing: int, goal: FloatArray
+    ) -> tuple[FloatArray, FloatArray, bool, tuple | None, tuple | None]:
         """Destination, swing foot (mm), whether the memo applies, its key and entry (or None),
         from :meth:`destination` and :meth:`memo_key`."""
         use_memo = self._memo_allowed(base)
@@ -417,8 +455,9 @@ class LandingOracle:
             todo &= free
         idx = np.flatnonzero(todo)
         if len(idx):
-            self.landing_geometry(base, self.lattice.to_xy(feet_ij), swing, dest, idx, reasons,
-                                 desired, target)
+            self.landing_geometry(
+                base, self.lattice.to_xy(feet_ij), swing, dest, idx, reasons, desired, target
+            )
         return reasons, target, desired
 
     # ------------------------------------------------------------------ geometric stages
@@ -449,8 +488,12 @@ class LandingOracle:
         if self.max_offset is not None:
             centre = feet_new.mean(axis=1) - self.nominal_offset
         normals, offs = support_halfplanes(
-            feet_new[:, support_legs], self.yaw, self.rect_margin, self.threshold,
-            centre, np.inf if self.max_offset is None else self.max_offset,
+            feet_new[:, support_legs],
+            self.yaw,
+            self.rect_margin,
+            self.threshold,
+            centre,
+            np.inf if self.max_offset is None else self.max_offset,
         )
         des, region_ok = project_onto_region(dest, normals, offs)
         reasons[idx[~region_ok]] = Reason.NO_STABLE_REGION

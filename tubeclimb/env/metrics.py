@@ -66,7 +66,11 @@ class EpisodeMetrics:
         return out
 
     def record_step(
-        self, stride: float, margin: float, trajectory: FloatArray, reward: float,
+        self,
+        stride: float,
+        margin: float,
+        trajectory: FloatArray,
+        reward: float,
         deviations: FloatArray | None = None,
     ) -> None:
         """Add one valid step; ``trajectory`` (K, 2) starts at the previous base position.

@@ -74,7 +74,6 @@ def centroid_distances(
     return l_cb, point_line_distance(centroid, line_a, line_b)  # type: ignore[arg-type]
 
 
-
 def build_observation(
     base: NDArray[np.float64],
     yaw: float,

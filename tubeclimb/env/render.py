@@ -117,15 +117,28 @@ def top_view(scene: Scene, size_px: int = 640, dpi: int = 100) -> NDArray[np.uin
     free = ~plugged & ~blocked
     for sel, face in ((free, "#e8e8e8"), (plugged, "#303030"), (blocked & ~plugged, "#f4b6b6")):
         if sel.any():
-            ax.add_collection(PatchCollection(
-                [Circle(tuple(p), r_hole) for p in xy[sel]],
-                facecolor=face, edgecolor="#909090", linewidth=0.4))
+            ax.add_collection(
+                PatchCollection(
+                    [Circle(tuple(p), r_hole) for p in xy[sel]],
+                    facecolor=face,
+                    edgecolor="#909090",
+                    linewidth=0.4,
+                )
+            )
     ko = plate.keepouts
     for cx, cy, r in ko.circles:
         ax.add_patch(Circle((cx, cy), r, facecolor="#ff000022", edgecolor="#c00000", hatch="//"))
     for rx0, ry0, rx1, ry1 in ko.rects:
-        ax.add_patch(Rectangle((rx0, ry0), rx1 - rx0, ry1 - ry0, facecolor="#ff000022",
-                               edgecolor="#c00000", hatch="//"))
+        ax.add_patch(
+            Rectangle(
+                (rx0, ry0),
+                rx1 - rx0,
+                ry1 - ry0,
+                facecolor="#ff000022",
+                edgecolor="#c00000",
+                hatch="//",
+            )
+        )
 
     if scene.start is not None and scene.goal is not None:
         ax.plot(*np.vstack([scene.start, scene.goal]).T, ls=":", color="#555555", lw=1)
@@ -135,21 +148,36 @@ def top_view(scene: Scene, size_px: int = 640, dpi: int = 100) -> NDArray[np.uin
         ax.plot(*scene.goal, marker="*", ms=14, color="#e6b800", mec="k", label="goal")
 
     half = np.asarray(scene.robot.base_half_size, dtype=np.float64)
-    corners = np.array([[half[0], half[1]], [-half[0], half[1]], [-half[0], -half[1]],
-                        [half[0], -half[1]]])
-    ax.add_patch(Polygon(to_world(corners, scene.base, scene.yaw), closed=True,
-                         facecolor="#4c72b033", edgecolor="#4c72b0", lw=1.5))
+    corners = np.array(
+        [[half[0], half[1]], [-half[0], half[1]], [-half[0], -half[1]], [half[0], -half[1]]]
+    )
+    ax.add_patch(
+        Polygon(
+            to_world(corners, scene.base, scene.yaw),
+            closed=True,
+            facecolor="#4c72b033",
+            edgecolor="#4c72b0",
+            lw=1.5,
+        )
+    )
     nose = to_world(np.array([[0.0, 0.0], [half[0], 0.0]]), scene.base, scene.yaw)
     ax.plot(*nose.T, color="#4c72b0", lw=1.5)
     if scene.swing is not None:
         support = np.delete(scene.feet_xy, scene.swing, axis=0)
-        ax.add_patch(Polygon(support, closed=True, facecolor="#2ca02c22", edgecolor="#2ca02c",
-                             ls="--", lw=1))
+        ax.add_patch(
+            Polygon(support, closed=True, facecolor="#2ca02c22", edgecolor="#2ca02c", ls="--", lw=1)
+        )
     legs = leg_polylines(scene.robot, scene.base, scene.yaw, scene.feet_xy)
     for leg in range(4):
         lw = 3.0 if leg == scene.swing else 2.0
-        ax.plot(*legs[leg].T, color=_LEG_COLOURS[leg], lw=lw, marker="o", ms=3,
-                label=LEGS[leg] + (" (swing)" if leg == scene.swing else ""))
+        ax.plot(
+            *legs[leg].T,
+            color=_LEG_COLOURS[leg],
+            lw=lw,
+            marker="o",
+            ms=3,
+            label=LEGS[leg] + (" (swing)" if leg == scene.swing else ""),
+        )
         ax.add_patch(Circle(tuple(scene.feet_xy[leg]), r_hole * 0.8, facecolor=_LEG_COLOURS[leg]))
     ax.plot(*scene.base, marker="+", ms=10, color="k")
     ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
@@ -203,11 +231,19 @@ class PyBulletView:
             p.removeBody(body, physicsClientId=cid)
         self._plate_bodies = []
         radius = 420.0
-        slab = p.createVisualShape(p.GEOM_BOX, halfExtents=[radius * MM, radius * MM, 0.002],
-                                   rgbaColor=[0.72, 0.72, 0.75, 1], physicsClientId=cid)
-        self._plate_bodies.append(p.createMultiBody(
-            baseVisualShapeIndex=slab, basePosition=[*(scene.base * MM), -0.0021],
-            physicsClientId=cid))
+        slab = p.createVisualShape(
+            p.GEOM_BOX,
+            halfExtents=[radius * MM, radius * MM, 0.002],
+            rgbaColor=[0.72, 0.72, 0.75, 1],
+            physicsClientId=cid,
+        )
+        self._plate_bodies.append(
+            p.createMultiBody(
+                baseVisualShapeIndex=slab,
+                basePosition=[*(scene.base * MM), -0.0021],
+                physicsClientId=cid,
+            )
+        )
         holes = scene.plate.holes_within(scene.base, radius)
         xy = scene.plate.lattice.to_xy(holes)
         plugged = scene.plate.is_plugged(holes)
@@ -215,12 +251,16 @@ class PyBulletView:
         for sel, colour in ((~plugged, [0.08, 0.08, 0.1, 1]), (plugged, [0.45, 0.3, 0.2, 1])):
             if not sel.any():
                 continue
-            disc = p.createVisualShape(p.GEOM_CYLINDER, radius=r, length=0.0005,
-                                       rgbaColor=colour, physicsClientId=cid)
+            disc = p.createVisualShape(
+                p.GEOM_CYLINDER, radius=r, length=0.0005, rgbaColor=colour, physicsClientId=cid
+            )
             batch = [[x * MM, y * MM, 0.0003] for x, y in xy[sel]]
             for k in range(0, len(batch), 512):
-                got = p.createMultiBody(baseVisualShapeIndex=disc,
-                                        batchPositions=batch[k:k + 512], physicsClientId=cid)
+                got = p.createMultiBody(
+                    baseVisualShapeIndex=disc,
+                    batchPositions=batch[k : k + 512],
+                    physicsClientId=cid,
+                )
                 self._plate_bodies.extend(got if isinstance(got, list | tuple) else [got])
         self._plate_key = key
 
@@ -243,12 +283,20 @@ class PyBulletView:
             p.resetJointState(body, 3 * leg + 2, toe * MM, physicsClientId=cid)
         target = [*(scene.base * MM), 0.0]
         view = p.computeViewMatrixFromYawPitchRoll(
-            cameraTargetPosition=target, distance=0.9, yaw=float(np.degrees(scene.yaw)) - 90.0,
-            pitch=-50.0, roll=0.0, upAxisIndex=2, physicsClientId=cid)
-        proj = p.computeProjectionMatrixFOV(fov=50.0, aspect=width / height, nearVal=0.05,
-                                            farVal=5.0, physicsClientId=cid)
-        _, _, rgba, _, _ = p.getCameraImage(width, height, view, proj,
-                                            renderer=p.ER_TINY_RENDERER, physicsClientId=cid)
+            cameraTargetPosition=target,
+            distance=0.9,
+            yaw=float(np.degrees(scene.yaw)) - 90.0,
+            pitch=-50.0,
+            roll=0.0,
+            upAxisIndex=2,
+            physicsClientId=cid,
+        )
+        proj = p.computeProjectionMatrixFOV(
+            fov=50.0, aspect=width / height, nearVal=0.05, farVal=5.0, physicsClientId=cid
+        )
+        _, _, rgba, _, _ = p.getCameraImage(
+            width, height, view, proj, renderer=p.ER_TINY_RENDERER, physicsClientId=cid
+        )
         img = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)
         return np.ascontiguousarray(img[..., :3])
 

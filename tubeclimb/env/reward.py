@@ -53,8 +53,9 @@ class RewardTerms(NamedTuple):
 
     def with_terminal(self, terminal: float) -> RewardTerms:
         """The same step terms with the episode's terminal term."""
-        return RewardTerms(self.step, self.progress, self.centroid_base, self.centroid_line,
-                           terminal)
+        return RewardTerms(
+            self.step, self.progress, self.centroid_base, self.centroid_line, terminal
+        )
 
     @property
     def total(self) -> float:

@@ -160,7 +160,11 @@ def _cached_world(task_json: str, base_dir: str) -> World:
         + bm.search_radius_mm
     )
     feasibility = TableFeasibility(
-        robot, StanceChecker(robot), yaw, exact=checker, keepouts=plate.keepouts,
+        robot,
+        StanceChecker(robot),
+        yaw,
+        exact=checker,
+        keepouts=plate.keepouts,
         keepout_radius=reach,
     )
     settings: dict[str, Any] = dict(
@@ -185,8 +189,9 @@ def _cached_world(task_json: str, base_dir: str) -> World:
         oracle: LandingOracle = compiled
 
         def make_sampler(world: World) -> EpisodeSampler:
-            return CompiledEpisodeSampler(task, plate, robot, feasibility.feasible,
-                                          world.plate_for, oracle=compiled)
+            return CompiledEpisodeSampler(
+                task, plate, robot, feasibility.feasible, world.plate_for, oracle=compiled
+            )
     else:
         oracle = LandingOracle(**settings)
 

@@ -174,9 +174,15 @@ class CheckpointCallback(BaseCallback):
     checkpoint marked not exact.
     """
 
-    def __init__(self, save_freq: int, folder: Path, run_path: Path, stops: StopRequests,
-                 recorders: list[EpisodeRecorder] | None = None,
-                 restore: ResumeState | None = None) -> None:
+    def __init__(
+        self,
+        save_freq: int,
+        folder: Path,
+        run_path: Path,
+        stops: StopRequests,
+        recorders: list[EpisodeRecorder] | None = None,
+        restore: ResumeState | None = None,
+    ) -> None:
         """``recorders``: the training environments' (:func:`install_recorders`); ``restore``:
         the state of the checkpoint being resumed, applied when training starts."""
         super().__init__()
@@ -265,8 +271,7 @@ class CheckpointCallback(BaseCallback):
             model.num_timesteps = step
             try:
                 with self.stops.saving_section():
-                    save_checkpoint(model, self.folder, self.run_path, self._monitor_bytes,
-                                    state)
+                    save_checkpoint(model, self.folder, self.run_path, self._monitor_bytes, state)
             finally:
                 model.num_timesteps = counted
             self.saved_step = step

@@ -79,8 +79,9 @@ class EnvTarget:
         return anchored_task(*load_task(self.task_path))
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any], task: dict[str, Any] | None = None,
-                  source: str = "config.yml") -> EnvTarget:
+    def from_dict(
+        cls, data: dict[str, Any], task: dict[str, Any] | None = None, source: str = "config.yml"
+    ) -> EnvTarget:
         """The target stored in a run folder; ``task``: its stored task (validated again)."""
         path = data.get("task_path")
         return cls(

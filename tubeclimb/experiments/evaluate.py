@@ -86,8 +86,9 @@ def evaluate_run(
     model_file = _model_file(run, which)
     eval_env = make_eval_env(target)
     try:
-        return _evaluate(run, cfg, target, model_file, eval_env, episodes, which, env, save,
-                         optimality)
+        return _evaluate(
+            run, cfg, target, model_file, eval_env, episodes, which, env, save, optimality
+        )
     finally:
         eval_env.close()
 
@@ -128,7 +129,11 @@ def _evaluate(
     # sb3-contrib annotates its evaluation with MaskablePPO; it calls only predict(action_masks=)
     evaluate_policy(
         model,  # type: ignore[arg-type]
-        eval_env, n_eval_episodes=count, callback=record, use_masking=masked, warn=False
+        eval_env,
+        n_eval_episodes=count,
+        callback=record,
+        use_masking=masked,
+        warn=False,
     )
     if n_cases and optimality:  # row i played fixed case i % n_cases (FixedEpisodes, one env)
         task_env = eval_env.envs[0].unwrapped  # type: ignore[attr-defined]  # a DummyVecEnv
@@ -138,8 +143,9 @@ def _evaluate(
     if save:
         stem = "evaluation" if env is None else f"evaluation_{target.name}"
         _save(run, result, which, masked, stem)
-        result = Evaluation(result.summary, rows, model_file, target.name,
-                            run.path / f"{stem}.json")
+        result = Evaluation(
+            result.summary, rows, model_file, target.name, run.path / f"{stem}.json"
+        )
     return result
 
 
@@ -235,8 +241,14 @@ def evaluate_planner(
 def _replay(env: Any, index: int, actions: list[int] | None, status: str) -> dict[str, Any]:
     """The env's own episode metrics of a plan played on fixed case ``index``."""
     if actions is None:
-        return {"episode": index, "success": False, "steps": 0, "invalid_actions": 0,
-                "termination_reason": status, "return": None}
+        return {
+            "episode": index,
+            "success": False,
+            "steps": 0,
+            "invalid_actions": 0,
+            "termination_reason": status,
+            "return": None,
+        }
     env.reset(options={"eval_index": index})
     total, info, done = 0.0, {}, False
     for action in actions:
@@ -246,8 +258,13 @@ def _replay(env: Any, index: int, actions: list[int] | None, status: str) -> dic
         if done:
             break
     if not done:  # a plan that stops early: the env has not ended the episode
-        return {"episode": index, "success": False, "steps": len(actions),
-                "termination_reason": "plan_ended", "return": total}
+        return {
+            "episode": index,
+            "success": False,
+            "steps": len(actions),
+            "termination_reason": "plan_ended",
+            "return": total,
+        }
     row = {"episode": index, **info[EPISODE_METRICS_KEY]}
     row["return"] = total
     return row

@@ -30,8 +30,13 @@ from tubeclimb.config.base import ConfigError
 
 #: Pickled entries of the ``data`` part that must not come from the reference model: SB3
 #: resets them anyway (``force_reset``) or rebuilds them on the first ``learn``.
-RESET_ON_LOAD = ("_last_obs", "_last_episode_starts", "_last_original_obs", "ep_info_buffer",
-                 "ep_success_buffer")
+RESET_ON_LOAD = (
+    "_last_obs",
+    "_last_episode_starts",
+    "_last_original_obs",
+    "ep_info_buffer",
+    "ep_success_buffer",
+)
 
 
 def read_model_data(path: Path) -> dict[str, Any]:
@@ -99,8 +104,16 @@ def load_model_file(cfg: AgentConfig, path: Path, env: VecEnv, env_name: str) ->
     custom["policy_kwargs"] = reference.policy_kwargs
     try:
         return algorithm_class(cfg).load(path, env=env, device=cfg.device, custom_objects=custom)
-    except (RuntimeError, ValueError, KeyError, TypeError, EOFError, OSError,
-            pickle.UnpicklingError, zipfile.BadZipFile) as exc:
+    except (
+        RuntimeError,
+        ValueError,
+        KeyError,
+        TypeError,
+        EOFError,
+        OSError,
+        pickle.UnpicklingError,
+        zipfile.BadZipFile,
+    ) as exc:
         raise ConfigError(f"{path}: not a model of this run ({_why(exc)})") from None
 
 

@@ -62,7 +62,8 @@ SUMMARY_FILES = ("runs.csv", "curves.csv", "study.json")
 
 
 def steps_to_success(
-    timesteps: Sequence[float] | np.ndarray, success: Sequence[float] | np.ndarray,
+    timesteps: Sequence[float] | np.ndarray,
+    success: Sequence[float] | np.ndarray,
     level: float = 0.95,
 ) -> float:
     """First evaluation step whose success rate reached ``level`` (NaN if none did)."""

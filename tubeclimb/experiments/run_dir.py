@@ -125,11 +125,15 @@ class RunDir:
         for name, digest in digests.items():
             path = Path(name)
             if not path.is_file():
-                raise ConfigError(f"{path}: read by the task of run {self.path}, now missing; "
-                                  "restore it or start a new run")
+                raise ConfigError(
+                    f"{path}: read by the task of run {self.path}, now missing; "
+                    "restore it or start a new run"
+                )
             if _sha256(path) != digest:
-                raise ConfigError(f"{path}: changed since run {self.path} started (sha256 "
-                                  f"differs from its {INPUTS_FILE}); restore it or start a new run")
+                raise ConfigError(
+                    f"{path}: changed since run {self.path} started (sha256 "
+                    f"differs from its {INPUTS_FILE}); restore it or start a new run"
+                )
 
     def update_total_timesteps(self, total: int) -> None:
         """Record a new training budget (``--resume --timesteps T``) in ``config.yml``."""

@@ -179,8 +179,13 @@ def _plan_start(
     target = resolve_env(env)
     root = runs_root if runs_root is not None else runs_dir()
     prepared = prepare_run_folder(root / agent_name / f"{target.name}_{seed}", overwrite)
-    args = {"agent": agent, "env": env, "seed": seed, "timesteps": timesteps,
-            "set": overrides or []}
+    args = {
+        "agent": agent,
+        "env": env,
+        "seed": seed,
+        "timesteps": timesteps,
+        "set": overrides or [],
+    }
     try:
         prepared.run.write_settings(agent_name, cfg, target, seed, args)
     except BaseException:
@@ -200,8 +205,10 @@ def _plan_resume(path: Path, timesteps: int | None) -> _Plan:
     for name, size in checkpoint.monitor_bytes.items():
         csv = run.path / name
         if not csv.is_file() or csv.stat().st_size < size:
-            raise ConfigError(f"{csv}: shorter than at the checkpoint of step "
-                              f"{checkpoint.num_timesteps}; cannot resume")
+            raise ConfigError(
+                f"{csv}: shorter than at the checkpoint of step "
+                f"{checkpoint.num_timesteps}; cannot resume"
+            )
     if cfg.total_timesteps <= checkpoint.num_timesteps:
         raise ConfigError(
             f"{run.path}: already trained {checkpoint.num_timesteps} steps of "
@@ -248,8 +255,9 @@ def _run(plan: _Plan, stops: StopRequests, progress_bar: bool, verbose: int) -> 
     envs: list[VecEnv] = []
     snapshot = EpisodeSnapshot(target, cfg.uses_masking)
     commit = CommitCallback(plan.prepared.commit, stops)
-    saver = CheckpointCallback(max(cfg.checkpoint_freq // cfg.n_envs, 1), run.checkpoints,
-                               run.path, stops)
+    saver = CheckpointCallback(
+        max(cfg.checkpoint_freq // cfg.n_envs, 1), run.checkpoints, run.path, stops
+    )
     model: BaseAlgorithm | None = None
     try:
         train_env = make_train_env(
@@ -334,11 +342,12 @@ def _model(plan: _Plan, env: VecEnv, verbose: int) -> BaseAlgorithm:
     cfg = plan.cfg
     if plan.checkpoint is None:
         try:
-            return build_model(cfg, env, plan.seed, tensorboard_log=plan.run.path,
-                               verbose=verbose)
+            return build_model(cfg, env, plan.seed, tensorboard_log=plan.run.path, verbose=verbose)
         except (ValueError, TypeError, KeyError) as exc:
-            raise ConfigError(f"--env {plan.target.name}: {plan.agent_name} cannot use this "
-                              f"environment ({_one_line(exc)})") from None
+            raise ConfigError(
+                f"--env {plan.target.name}: {plan.agent_name} cannot use this "
+                f"environment ({_one_line(exc)})"
+            ) from None
     checkpoint = plan.checkpoint
     model = load_model_file(cfg, checkpoint.model_file, env, plan.target.name)
     model.tensorboard_log = str(plan.run.path)  # the folder may have moved since it was saved
@@ -355,11 +364,15 @@ def _check_env(cfg: AgentConfig, env: VecEnv, target: EnvTarget) -> None:
     from gymnasium import spaces
 
     if not isinstance(env.action_space, spaces.Discrete):
-        raise ConfigError(f"--env {target.name}: needs a discrete action space, "
-                          f"got {type(env.action_space).__name__}")
+        raise ConfigError(
+            f"--env {target.name}: needs a discrete action space, "
+            f"got {type(env.action_space).__name__}"
+        )
     if cfg.uses_masking and not is_masking_supported(env):
-        raise ConfigError(f"--env {target.name}: a masked agent needs an environment with "
-                          "action_masks() (use an unmasked variant such as d3qn)")
+        raise ConfigError(
+            f"--env {target.name}: a masked agent needs an environment with "
+            "action_masks() (use an unmasked variant such as d3qn)"
+        )
 
 
 def _resolved_config(plan: _Plan) -> dict[str, Any]:

@@ -180,9 +180,7 @@ def tune(
     _check_or_write_settings(study_dir, settings)
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    storage = optuna.storages.JournalStorage(
-        JournalFileBackend(str(study_dir / JOURNAL_FILE))
-    )
+    storage = optuna.storages.JournalStorage(JournalFileBackend(str(study_dir / JOURNAL_FILE)))
     name = f"{settings.agent}_{Path(env).stem}"
     existing = optuna.study.get_all_study_names(storage)
     done = _finished(storage, name) if name in existing else 0

@@ -147,19 +147,32 @@ class BaseMotionPlanner:
         nan2 = np.full(2, np.nan)
         # the facts the reason sentence needs, filled in as the plan progresses
         info: dict[str, Any] = {
-            "margin": self.margin, "radius": self.search_radius, "span": np.zeros(2),
-            "n_checked": 0, "n_feasible": 0, "blocked_sample": 0, "blocked_of": 0,
-            "blocked_dist": 0.0, "target_offset": 0.0,
+            "margin": self.margin,
+            "radius": self.search_radius,
+            "span": np.zeros(2),
+            "n_checked": 0,
+            "n_feasible": 0,
+            "blocked_sample": 0,
+            "blocked_of": 0,
+            "blocked_dist": 0.0,
+            "target_offset": 0.0,
         }
 
         def fail(status: BasePlanStatus, desired: np.ndarray) -> BaseMotionPlan:
-            return BaseMotionPlan(False, desired, nan2.copy(), np.empty((0, 2)),
-                                  plan_reason(status, **info), status)
+            return BaseMotionPlan(
+                False, desired, nan2.copy(), np.empty((0, 2)), plan_reason(status, **info), status
+            )
 
         def success(desired: np.ndarray, target: np.ndarray, traj: np.ndarray) -> BaseMotionPlan:
             info["target_offset"] = float(np.linalg.norm(target - desired))
-            return BaseMotionPlan(True, desired, target.copy(), traj,
-                                  plan_reason(BasePlanStatus.OK, **info), BasePlanStatus.OK)
+            return BaseMotionPlan(
+                True,
+                desired,
+                target.copy(),
+                traj,
+                plan_reason(BasePlanStatus.OK, **info),
+                BasePlanStatus.OK,
+            )
 
         lo, hi, empty = support_rectangles(feet, yaw, self.margin)
         if empty:
@@ -178,8 +191,14 @@ class BaseMotionPlanner:
             return fail(BasePlanStatus.START_INFEASIBLE, desired)
 
         cand_rot, inside = ordered_candidates(
-            desired_rot[None], dest_rot, lo[None], hi[None], self.offsets, self.rings,
-            self.stay_in_rectangle, self.tie_break,
+            desired_rot[None],
+            dest_rot,
+            lo[None],
+            hi[None],
+            self.offsets,
+            self.rings,
+            self.stay_in_rectangle,
+            self.tie_break,
         )
         cand = rotate_from_heading(cand_rot[0][inside[0]], yaw)
         info["n_checked"] = len(cand)
@@ -229,5 +248,13 @@ class BaseMotionPlanner:
         candidates that fail it are not admissible: they are neither counted nor sent to
         ``feasible_batch``. The defaults give the single-destination rule of ``plan``.
         """
-        return plan_batch(self, current_base, yaw, support_feet_world, destination,
-                          feasible_batch, desired=desired, endpoint_batch=endpoint_batch)
+        return plan_batch(
+            self,
+            current_base,
+            yaw,
+            support_feet_world,
+            destination,
+            feasible_batch,
+            desired=desired,
+            endpoint_batch=endpoint_batch,
+        )

@@ -90,8 +90,16 @@ def plan_batch(
     endpoint_batch: FeasibleBatchFn | None = None,
 ) -> BatchPlan:
     """:meth:`BaseMotionPlanner.plan_batch` (see there for the arguments), stage by stage."""
-    run = _BatchRun(planner, current_base, yaw, support_feet_world, destination,
-                    feasible_batch, endpoint_batch, desired)
+    run = _BatchRun(
+        planner,
+        current_base,
+        yaw,
+        support_feet_world,
+        destination,
+        feasible_batch,
+        endpoint_batch,
+        desired,
+    )
     live = run.desired_points()
     if len(live):
         live = run.straight_paths(live)
@@ -108,9 +116,14 @@ class _BatchRun:
     """
 
     def __init__(
-        self, planner: BaseMotionPlanner, current_base: np.ndarray, yaw: float,
-        support_feet_world: np.ndarray, destination: np.ndarray,
-        feasible_batch: FeasibleBatchFn, endpoint_batch: FeasibleBatchFn | None,
+        self,
+        planner: BaseMotionPlanner,
+        current_base: np.ndarray,
+        yaw: float,
+        support_feet_world: np.ndarray,
+        destination: np.ndarray,
+        feasible_batch: FeasibleBatchFn,
+        endpoint_batch: FeasibleBatchFn | None,
         desired: np.ndarray | None,
     ) -> None:
         current = np.asarray(current_base, dtype=np.float64)
@@ -162,7 +175,8 @@ class _BatchRun:
             yaw = self.yaw
             if self.given_desired is None:
                 self.desired_rot[live] = desired_base_position(
-                    self.dest_of(live), self.lo[live], self.hi[live]).x
+                    self.dest_of(live), self.lo[live], self.hi[live]
+                ).x
                 self.desired[live] = rotate_from_heading(self.desired_rot[live], yaw)
             else:
                 self.desired[live] = np.asarray(self.given_desired, dtype=np.float64)[live]
@@ -171,8 +185,9 @@ class _BatchRun:
 
     def straight_paths(self, live: np.ndarray) -> np.ndarray:
         """Stage 1: the straight path to each desired point; the stances it did not settle."""
-        samples, counts = straight_trajectory(self.current, self.desired[live],
-                                              self.planner.trajectory_step)
+        samples, counts = straight_trajectory(
+            self.current, self.desired[live], self.planner.trajectory_step
+        )
         ok = self.ask(self.feasible_batch, samples, live)
         done = ok.all(axis=1)
         if self.endpoint_batch is not None:
@@ -188,16 +203,21 @@ class _BatchRun:
         assert self.endpoint_batch is not None
         return self.ask(self.endpoint_batch, rotate_from_heading(cand_rot, self.yaw), rows)
 
-    def search_candidates(self, live: np.ndarray
-                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def search_candidates(self, live: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Stage 2: every admissible search candidate of stances ``live``, one oracle call.
 
         Returns the stances with some feasible candidate, their candidates (R, M, 2) in search
         order (plate frame) and which of them are feasible (R, M)."""
         p = self.planner
         cand_rot, inside = ordered_candidates(
-            self.desired_rot[live], self.dest_of(live), self.lo[live], self.hi[live], p.offsets,
-            p.rings, p.stay_in_rectangle, p.tie_break,
+            self.desired_rot[live],
+            self.dest_of(live),
+            self.lo[live],
+            self.hi[live],
+            p.offsets,
+            p.rings,
+            p.stay_in_rectangle,
+            p.tie_break,
             None if self.endpoint_batch is None else partial(self._admissible, live),
         )
         n_in = inside.sum(axis=1)
@@ -213,8 +233,9 @@ class _BatchRun:
         self.status[live] = BasePlanStatus.TRAJECTORY_BLOCKED
         return live, cand, cand_ok
 
-    def candidate_trajectories(self, live: np.ndarray, cand: np.ndarray, cand_ok: np.ndarray
-                               ) -> None:
+    def candidate_trajectories(
+        self, live: np.ndarray, cand: np.ndarray, cand_ok: np.ndarray
+    ) -> None:
         """Stage 3: trajectories to the feasible candidates, in order, a chunk per call; the
         first wholly feasible one of a stance is its target."""
         current = self.current
@@ -233,11 +254,11 @@ class _BatchRun:
             has = sel.any(axis=1)  # (R, chunk)
             col = np.argmax(sel, axis=1)  # (R, chunk); 0 where missing (masked by has)
             ends = np.take_along_axis(cand[rows], col.reshape(len(rows), chunk, 1), axis=1)
-            samples, counts = straight_trajectory(current, ends.reshape(-1, 2),
-                                                  self.planner.trajectory_step)
+            samples, counts = straight_trajectory(
+                current, ends.reshape(-1, 2), self.planner.trajectory_step
+            )
             k = samples.shape[1]
-            ok = self.ask(self.feasible_batch, samples.reshape(len(rows), chunk * k, 2),
-                          live[rows])
+            ok = self.ask(self.feasible_batch, samples.reshape(len(rows), chunk * k, 2), live[rows])
             ok = ok.reshape(len(rows), chunk, k)
             whole = ok.all(axis=2) & has
             if start == 0:
@@ -251,8 +272,14 @@ class _BatchRun:
             pending[won] = False
             start += chunk
 
-    def _note_first_blocked(self, stance: np.ndarray, first: np.ndarray, samples: np.ndarray,
-                            counts: np.ndarray, chunk: int) -> None:
+    def _note_first_blocked(
+        self,
+        stance: np.ndarray,
+        first: np.ndarray,
+        samples: np.ndarray,
+        counts: np.ndarray,
+        chunk: int,
+    ) -> None:
         """Where the path to each stance's nearest feasible candidate was first blocked (for
         the plan's reason)."""
         n, k = len(stance), samples.shape[1]

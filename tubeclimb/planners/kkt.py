@@ -217,7 +217,9 @@ def _desired_single(d: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> KKTSolutio
         raise RuntimeError("no KKT point found for a non-empty rectangle")
     _, k, x, mu = best
     return KKTSolution(
-        x=np.array(x), multipliers=np.array(mu), active=ACTIVE_SETS[k].copy(),
+        x=np.array(x),
+        multipliers=np.array(mu),
+        active=ACTIVE_SETS[k].copy(),
         destination=np.array(dv),
     )
 

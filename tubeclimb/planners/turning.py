@@ -204,8 +204,13 @@ class BaseTurningPlanner:
         closeness = np.full(len(yaws), np.nan)
         if not admissible.any():
             return TurningPlan(
-                ok=False, yaw=float(current_yaw), yaws=yaws, matrix=matrix, admissible=admissible,
-                closeness=closeness, ranking=np.empty(0, dtype=np.int64),
+                ok=False,
+                yaw=float(current_yaw),
+                yaws=yaws,
+                matrix=matrix,
+                admissible=admissible,
+                closeness=closeness,
+                ranking=np.empty(0, dtype=np.int64),
                 reason=f"no feasible orientation among {len(yaws)} candidate yaws",
             )
         idx = np.flatnonzero(admissible)
@@ -215,9 +220,16 @@ class BaseTurningPlanner:
         best = int(ranking[0])
         turn = float(np.rad2deg(wrap_angle(yaws[best] - current_yaw)))
         return TurningPlan(
-            ok=True, yaw=float(yaws[best]), yaws=yaws, matrix=matrix, admissible=admissible,
-            closeness=closeness, ranking=ranking,
-            reason=(f"best of {len(idx)} feasible yaws (of {len(yaws)}): turn {turn:+.1f} deg, "
-                    f"closeness {closeness[best]:.3f}"),
+            ok=True,
+            yaw=float(yaws[best]),
+            yaws=yaws,
+            matrix=matrix,
+            admissible=admissible,
+            closeness=closeness,
+            ranking=ranking,
+            reason=(
+                f"best of {len(idx)} feasible yaws (of {len(yaws)}): turn {turn:+.1f} deg, "
+                f"closeness {closeness[best]:.3f}"
+            ),
             topsis=result,
         )

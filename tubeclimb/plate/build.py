@@ -30,8 +30,9 @@ PLATES_DIR = PROJECT_ROOT / "envs" / "plates"
 def _outline(cfg: PlateConfig) -> Outline:
     o = cfg.outline
     if isinstance(o, DiskOutlineConfig):
-        return DiskOutline(radius=o.radius, lane_width=o.lane_width, half=o.half,
-                           rim_width=o.rim_width)
+        return DiskOutline(
+            radius=o.radius, lane_width=o.lane_width, half=o.half, rim_width=o.rim_width
+        )
     return PatchOutline(rows=o.rows, columns=o.columns, width=o.width, height=o.height)
 
 
@@ -59,9 +60,17 @@ def build_plate(cfg: PlateConfig, base_dir: Path | None = None, source: str = ""
         plate = plate.with_plugged(plugging_map_holes(plate, csv))
     elif isinstance(plug, RandomPlugging):
         rng = np.random.default_rng(plug.seed)
-        plate = plate.with_plugged(random_plugging(
-            plate, plug.fraction, plug.mode, rng, n_clusters=plug.n_clusters,
-            cluster_radius=plug.cluster_radius, edge_scale=plug.edge_scale))
+        plate = plate.with_plugged(
+            random_plugging(
+                plate,
+                plug.fraction,
+                plug.mode,
+                rng,
+                n_clusters=plug.n_clusters,
+                cluster_radius=plug.cluster_radius,
+                edge_scale=plug.edge_scale,
+            )
+        )
     return plate
 
 

@@ -85,8 +85,10 @@ def _reach_from_nominal(leg: LegConfig) -> float:
     (rays every degree, sampled every 0.1 % of twice the leg's length)."""
     angles = np.linspace(0.0, 2 * math.pi, 360, endpoint=False)
     radii = np.linspace(0.0, 2.0 * (leg.link1 + leg.link2), 1001)
-    rays = (np.asarray(leg.nominal_foot)
-            + radii[None, :, None] * np.column_stack([np.cos(angles), np.sin(angles)])[:, None])
+    rays = (
+        np.asarray(leg.nominal_foot)
+        + radii[None, :, None] * np.column_stack([np.cos(angles), np.sin(angles)])[:, None]
+    )
     ok = leg_ik(leg, rays.reshape(-1, 2))[2].reshape(len(angles), len(radii))
     # Along each ray, the reach ends at the first unreachable sample.
     first_miss = np.where(ok.all(axis=1), len(radii), np.argmin(ok, axis=1))
@@ -116,8 +118,9 @@ def _stance_offsets(robot: RobotConfig, yaw: float) -> np.ndarray:
     return np.column_stack([c * feet[:, 0] - s * feet[:, 1], s * feet[:, 0] + c * feet[:, 1]])
 
 
-def _stance_fits(plate: TubePlate, robot: RobotConfig, yaw: float, where: str
-                 ) -> tuple[float, float, float, float]:
+def _stance_fits(
+    plate: TubePlate, robot: RobotConfig, yaw: float, where: str
+) -> tuple[float, float, float, float]:
     """The box of base positions at which the nominal feet lie among the holes (each foot
     within the lattice's covering radius of the holes' bounding box), or a ConfigError."""
     xy = plate.lattice.to_xy(plate.all_holes())
@@ -137,8 +140,9 @@ def _stance_fits(plate: TubePlate, robot: RobotConfig, yaw: float, where: str
     return float(bx0), float(by0), float(bx1), float(by1)
 
 
-def _start_region_meets(task: TaskConfig, box: tuple[float, float, float, float],
-                        source: str) -> None:
+def _start_region_meets(
+    task: TaskConfig, box: tuple[float, float, float, float], source: str
+) -> None:
     region = task.start_goal.start_region
     if region is None:
         return
@@ -153,9 +157,9 @@ def _start_region_meets(task: TaskConfig, box: tuple[float, float, float, float]
         )
 
 
-
-def _evaluation_cases_on_plate(task: TaskConfig, box: tuple[float, float, float, float],
-                               source: str) -> None:
+def _evaluation_cases_on_plate(
+    task: TaskConfig, box: tuple[float, float, float, float], source: str
+) -> None:
     cases = task.evaluation.episodes or []
     bx0, by0, bx1, by1 = box
     allowed = ", ".join(f"{v:.0f}" for v in box)

@@ -51,11 +51,14 @@ class KeepOuts:
         object.__setattr__(self, "rects", rects)
 
     @classmethod
-    def from_shapes(cls, circles: Iterable[Sequence[float]] = (),
-                    rects: Iterable[Sequence[float]] = ()) -> KeepOuts:
+    def from_shapes(
+        cls, circles: Iterable[Sequence[float]] = (), rects: Iterable[Sequence[float]] = ()
+    ) -> KeepOuts:
         """Build from plain lists, e.g. ``KeepOuts.from_shapes(circles=[(0, 0, 50)])``."""
-        return cls(np.array(list(circles), dtype=np.float64).reshape(-1, 3),
-                   np.array(list(rects), dtype=np.float64).reshape(-1, 4))
+        return cls(
+            np.array(list(circles), dtype=np.float64).reshape(-1, 3),
+            np.array(list(rects), dtype=np.float64).reshape(-1, 4),
+        )
 
     def __len__(self) -> int:
         return len(self.circles) + len(self.rects)
@@ -75,8 +78,9 @@ class KeepOuts:
         if len(self.rects):
             x, y = pts[..., 0, None], pts[..., 1, None]
             r = self.rects
-            out |= np.any((x >= r[:, 0]) & (x <= r[:, 2]) & (y >= r[:, 1]) & (y <= r[:, 3]),
-                          axis=-1)
+            out |= np.any(
+                (x >= r[:, 0]) & (x <= r[:, 2]) & (y >= r[:, 1]) & (y <= r[:, 3]), axis=-1
+            )
         return out
 
     def distance(self, xy: ArrayLike) -> NDArray[np.float64]:

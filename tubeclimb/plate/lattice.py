@@ -60,8 +60,13 @@ class Lattice:
         else:
             a2 = np.array([p / 2, p * math.sqrt(3) / 2])
         basis = np.column_stack([a1, a2])  # xy = basis @ ij
-        for name, value in (("pitch", p), ("a1", a1), ("a2", a2), ("_basis", basis),
-                            ("_inverse", np.linalg.inv(basis))):
+        for name, value in (
+            ("pitch", p),
+            ("a1", a1),
+            ("a2", a2),
+            ("_basis", basis),
+            ("_inverse", np.linalg.inv(basis)),
+        ):
             if isinstance(value, np.ndarray):
                 value.setflags(write=False)
             object.__setattr__(self, name, value)

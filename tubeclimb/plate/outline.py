@@ -46,8 +46,9 @@ class Outline(Protocol):
         ...
 
 
-def _box_from_xy(lattice: Lattice, xmin: float, ymin: float, xmax: float, ymax: float
-                 ) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+def _box_from_xy(
+    lattice: Lattice, xmin: float, ymin: float, xmax: float, ymax: float
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """Lattice-coordinate box covering the plate rectangle [xmin, xmax] x [ymin, ymax] (mm)."""
     corners = np.array([[xmin, ymin], [xmax, ymin], [xmin, ymax], [xmax, ymax]])
     frac = lattice.to_frac(corners)
@@ -102,13 +103,16 @@ class PatchOutline:
         if self.by_count:
             rows, cols = self._counts()
             rc = lattice.ij_to_rowcol(ij)
-            return ((rc[..., 0] >= 0) & (rc[..., 0] < rows)
-                    & (rc[..., 1] >= 0) & (rc[..., 1] < cols))
+            return (rc[..., 0] >= 0) & (rc[..., 0] < rows) & (rc[..., 1] >= 0) & (rc[..., 1] < cols)
         width, height = self._size()
         xy = lattice.to_xy(ij)
         tol = 1e-9 * lattice.pitch
-        return ((xy[..., 0] >= -tol) & (xy[..., 0] <= width + tol)
-                & (xy[..., 1] >= -tol) & (xy[..., 1] <= height + tol))
+        return (
+            (xy[..., 0] >= -tol)
+            & (xy[..., 0] <= width + tol)
+            & (xy[..., 1] >= -tol)
+            & (xy[..., 1] <= height + tol)
+        )
 
     def extent(self, lattice: Lattice, hole_xy: NDArray[np.float64]) -> tuple[float, ...]:
         """Hole-centre box grown by half a pitch: the plate ends midway to the next hole."""
@@ -121,8 +125,10 @@ class PatchOutline:
     def edge_distance(self, xy: NDArray[np.float64]) -> NDArray[np.float64]:
         """Distance to the nearest side of the hole-centre box (computed from the points given)."""
         lo, hi = xy.min(axis=0), xy.max(axis=0)
-        return np.minimum(np.minimum(xy[..., 0] - lo[0], hi[0] - xy[..., 0]),
-                          np.minimum(xy[..., 1] - lo[1], hi[1] - xy[..., 1]))
+        return np.minimum(
+            np.minimum(xy[..., 0] - lo[0], hi[0] - xy[..., 0]),
+            np.minimum(xy[..., 1] - lo[1], hi[1] - xy[..., 1]),
+        )
 
 
 @dataclass(frozen=True)

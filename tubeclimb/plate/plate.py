@@ -30,11 +30,19 @@ class TubePlate:
     ``lattice.ij_to_rowcol`` for the (row, column) addresses of plugging maps.
     """
 
-    def __init__(self, name: str, lattice: Lattice, hole_diameter: float, outline: Outline,
-                 keepouts: KeepOuts | None = None, plugged: ArrayLike | None = None) -> None:
+    def __init__(
+        self,
+        name: str,
+        lattice: Lattice,
+        hole_diameter: float,
+        outline: Outline,
+        keepouts: KeepOuts | None = None,
+        plugged: ArrayLike | None = None,
+    ) -> None:
         if not 0 < hole_diameter < lattice.pitch:
-            raise ValueError(f"hole diameter must lie in (0, pitch={lattice.pitch}) mm, "
-                             f"got {hole_diameter}")
+            raise ValueError(
+                f"hole diameter must lie in (0, pitch={lattice.pitch}) mm, got {hole_diameter}"
+            )
         self.name = name
         self.lattice = lattice
         self.hole_diameter = float(hole_diameter)
@@ -42,8 +50,9 @@ class TubePlate:
         self.keepouts = keepouts if keepouts is not None else KeepOuts()
 
         lo, hi = outline.ij_box(lattice)
-        ii, jj = np.meshgrid(np.arange(lo[0], hi[0] + 1), np.arange(lo[1], hi[1] + 1),
-                             indexing="ij")
+        ii, jj = np.meshgrid(
+            np.arange(lo[0], hi[0] + 1), np.arange(lo[1], hi[1] + 1), indexing="ij"
+        )
         ij = np.stack([ii, jj], axis=-1).astype(np.int64)
         hole = outline.hole_mask(lattice, ij)
         # Trim the (possibly loose) outline box to the holes: smaller grids, tighter bounds.
@@ -75,8 +84,9 @@ class TubePlate:
         if not np.all(ok):
             bad = ij[np.flatnonzero(~ok)[0]]
             row, col = self.lattice.ij_to_rowcol(bad)
-            raise ValueError(f"cannot plug (row {row}, column {col}): not a hole of plate "
-                             f"{self.name!r}")
+            raise ValueError(
+                f"cannot plug (row {row}, column {col}): not a hole of plate {self.name!r}"
+            )
         grid = np.zeros(self._hole.shape, dtype=bool)
         if len(ij):
             rel = ij - self._lo
@@ -201,8 +211,9 @@ class TubePlate:
         return (int(lo[0]), int(hi[0])), (int(lo[1]), int(hi[1]))
 
     # ------------------------------------------------------------------ neighbourhoods
-    def holes_within(self, xy: ArrayLike, radius: float, free_only: bool = False
-                     ) -> NDArray[np.int64]:
+    def holes_within(
+        self, xy: ArrayLike, radius: float, free_only: bool = False
+    ) -> NDArray[np.int64]:
         """Holes (K, 2) whose centres lie within ``radius`` mm of ``xy`` (2,), nearest first.
 
         Cost is O(radius^2 / pitch^2): the lattice vectors near the query point are tested,
@@ -219,8 +230,7 @@ class TubePlate:
         cand = centre + lat.vectors_within(radius + lat.rounding_slack)
         delta = lat.to_xy(cand) - point
         d2 = np.einsum("ij,ij->i", delta, delta)
-        keep = (d2 <= radius * radius) & self._lookup(self._free if free_only else self._hole,
-                                                      cand)
+        keep = (d2 <= radius * radius) & self._lookup(self._free if free_only else self._hole, cand)
         cand, d2 = cand[keep], d2[keep]
         return cand[np.argsort(d2, kind="stable")]
 
@@ -249,5 +259,7 @@ class TubePlate:
             radius *= 2
 
     def __repr__(self) -> str:
-        return (f"TubePlate({self.name!r}, {self.lattice.kind}, pitch={self.lattice.pitch} mm, "
-                f"holes={self.n_holes}, plugged={self.n_plugged}, keepouts={len(self.keepouts)})")
+        return (
+            f"TubePlate({self.name!r}, {self.lattice.kind}, pitch={self.lattice.pitch} mm, "
+            f"holes={self.n_holes}, plugged={self.n_plugged}, keepouts={len(self.keepouts)})"
+        )

@@ -29,13 +29,22 @@ KEEPOUT = "#f39c12"
 def _holes(ax: Axes, xy, diameter: float, **style) -> None:
     if len(xy) == 0:
         return
-    ax.add_collection(EllipseCollection(
-        widths=diameter, heights=diameter, angles=0.0, units="xy", offsets=xy,
-        offset_transform=ax.transData, **style))
+    ax.add_collection(
+        EllipseCollection(
+            widths=diameter,
+            heights=diameter,
+            angles=0.0,
+            units="xy",
+            offsets=xy,
+            offset_transform=ax.transData,
+            **style,
+        )
+    )
 
 
-def draw_plate(ax: Axes, plate: TubePlate, *, show_keepouts: bool = True,
-               title: str | None = None) -> Axes:
+def draw_plate(
+    ax: Axes, plate: TubePlate, *, show_keepouts: bool = True, title: str | None = None
+) -> Axes:
     """Draw ``plate`` into ``ax``: open holes as rings, plugged holes filled, keep-outs shaded."""
     lat = plate.lattice
     holes = plate.all_holes()
@@ -44,35 +53,66 @@ def draw_plate(ax: Axes, plate: TubePlate, *, show_keepouts: bool = True,
     xmin, ymin, xmax, ymax = plate.bounds
     if isinstance(plate.outline, DiskOutline):
         s = plate.outline.sheet_radius
-        ax.add_patch(Circle((0.0, 0.0), s, facecolor="#eef1f4", edgecolor="#7f8c8d", lw=1.0,
-                            zorder=0))
+        ax.add_patch(
+            Circle((0.0, 0.0), s, facecolor="#eef1f4", edgecolor="#7f8c8d", lw=1.0, zorder=0)
+        )
         half_lane = plate.outline.lane_width / 2
         ax.axhspan(-half_lane, half_lane, color="#dfe6e9", zorder=0.5, lw=0)
     else:
-        ax.add_patch(Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, facecolor="#eef1f4",
-                               edgecolor="#7f8c8d", lw=1.0, zorder=0))
-    _holes(ax, xy[~plugged], plate.hole_diameter, facecolors="white", edgecolors=HOLE_EDGE,
-           linewidths=0.6, zorder=1)
-    _holes(ax, xy[plugged], plate.hole_diameter, facecolors=PLUGGED, edgecolors=PLUGGED,
-           linewidths=0.6, zorder=1)
+        ax.add_patch(
+            Rectangle(
+                (xmin, ymin),
+                xmax - xmin,
+                ymax - ymin,
+                facecolor="#eef1f4",
+                edgecolor="#7f8c8d",
+                lw=1.0,
+                zorder=0,
+            )
+        )
+    _holes(
+        ax,
+        xy[~plugged],
+        plate.hole_diameter,
+        facecolors="white",
+        edgecolors=HOLE_EDGE,
+        linewidths=0.6,
+        zorder=1,
+    )
+    _holes(
+        ax,
+        xy[plugged],
+        plate.hole_diameter,
+        facecolors=PLUGGED,
+        edgecolors=PLUGGED,
+        linewidths=0.6,
+        zorder=1,
+    )
     if show_keepouts and not plate.keepouts.empty:
         zones: list[Patch] = [Circle((c[0], c[1]), c[2]) for c in plate.keepouts.circles]
         zones += [Rectangle((r[0], r[1]), r[2] - r[0], r[3] - r[1]) for r in plate.keepouts.rects]
-        ax.add_collection(PatchCollection(zones, facecolor=KEEPOUT, edgecolor=KEEPOUT,
-                                          alpha=0.35, hatch="//", zorder=2))
+        ax.add_collection(
+            PatchCollection(
+                zones, facecolor=KEEPOUT, edgecolor=KEEPOUT, alpha=0.35, hatch="//", zorder=2
+            )
+        )
     pad = lat.pitch
     ax.set_xlim(xmin - pad, xmax + pad)
     ax.set_ylim(ymin - pad, ymax + pad)
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
-    ax.set_title(title if title is not None else
-                 f"{plate.name}: {plate.n_holes} holes, {plate.n_plugged} plugged")
+    ax.set_title(
+        title
+        if title is not None
+        else f"{plate.name}: {plate.n_holes} holes, {plate.n_plugged} plugged"
+    )
     return ax
 
 
-def save_plate_png(plate: TubePlate, path: str | Path, size_in: float = 7.0, dpi: int = 120
-                   ) -> Path:
+def save_plate_png(
+    plate: TubePlate, path: str | Path, size_in: float = 7.0, dpi: int = 120
+) -> Path:
     """Render ``plate`` alone to a PNG file (e.g. for the README or a run folder)."""
     xmin, ymin, xmax, ymax = plate.bounds
     aspect = (ymax - ymin + 2 * plate.lattice.pitch) / (xmax - xmin + 2 * plate.lattice.pitch)

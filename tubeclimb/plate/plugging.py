@@ -58,8 +58,9 @@ def read_plugging_csv(path: str | Path) -> list[tuple[int, int, int]]:
         cells = [cell.strip() for cell in line.split(",")]
         if not header_seen:
             if tuple(cell.lower() for cell in cells) != HEADER:
-                raise ConfigError(f"{shown}: line {number}: expected the header 'row,column', "
-                                  f"got {line!r}")
+                raise ConfigError(
+                    f"{shown}: line {number}: expected the header 'row,column', got {line!r}"
+                )
             header_seen = True
             continue
         try:
@@ -67,8 +68,9 @@ def read_plugging_csv(path: str | Path) -> list[tuple[int, int, int]]:
                 raise ValueError
             row, column = int(cells[0]), int(cells[1])
         except ValueError:
-            raise ConfigError(f"{shown}: line {number}: expected two integers 'row,column', "
-                              f"got {line!r}") from None
+            raise ConfigError(
+                f"{shown}: line {number}: expected two integers 'row,column', got {line!r}"
+            ) from None
         entries.append((number, row, column))
     if not header_seen:
         raise ConfigError(f"{shown}: empty plugging map: expected the header 'row,column'")
@@ -88,9 +90,11 @@ def plugging_map_holes(plate: TubePlate, path: str | Path) -> NDArray[np.int64]:
     (r0, r1), (c0, c1) = plate.rowcol_ranges()
 
     def off_plate(number: int, row: int, column: int) -> ConfigError:
-        return ConfigError(f"{_shown(path)}: line {number}: hole (row {row}, column {column}) "
-                           f"is not on plate {plate.name!r} (allowed: rows {r0}..{r1}, "
-                           f"columns {c0}..{c1})")
+        return ConfigError(
+            f"{_shown(path)}: line {number}: hole (row {row}, column {column}) "
+            f"is not on plate {plate.name!r} (allowed: rows {r0}..{r1}, "
+            f"columns {c0}..{c1})"
+        )
 
     # Range first, on Python integers: an address beyond int64 (a pasted serial number, say)
     # cannot even become a lattice coordinate.
@@ -105,8 +109,9 @@ def plugging_map_holes(plate: TubePlate, path: str | Path) -> NDArray[np.int64]:
     return np.unique(ij, axis=0)
 
 
-def write_plugging_csv(path: str | Path, plate: TubePlate, ij: ArrayLike,
-                       comment: str = "") -> None:
+def write_plugging_csv(
+    path: str | Path, plate: TubePlate, ij: ArrayLike, comment: str = ""
+) -> None:
     """Write holes (K, 2) as a plugging map of ``plate``, sorted by row then column."""
     rc = plate.lattice.ij_to_rowcol(np.asarray(ij, dtype=np.int64).reshape(-1, 2))
     rc = rc[np.lexsort((rc[:, 1], rc[:, 0]))]
@@ -116,10 +121,16 @@ def write_plugging_csv(path: str | Path, plate: TubePlate, ij: ArrayLike,
     Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
-def random_plugging(plate: TubePlate, fraction: float, mode: PluggingMode = "uniform",
-                    rng: np.random.Generator | int | None = None, *,
-                    n_clusters: int | None = None, cluster_radius: float | None = None,
-                    edge_scale: float | None = None) -> NDArray[np.int64]:
+def random_plugging(
+    plate: TubePlate,
+    fraction: float,
+    mode: PluggingMode = "uniform",
+    rng: np.random.Generator | int | None = None,
+    *,
+    n_clusters: int | None = None,
+    cluster_radius: float | None = None,
+    edge_scale: float | None = None,
+) -> NDArray[np.int64]:
     """Choose ``round(fraction * n_holes)`` distinct holes (K, 2) to plug.
 
     ``uniform``: all holes equally likely. ``clustered``: ``n_clusters`` centres are drawn

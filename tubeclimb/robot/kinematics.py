@@ -21,9 +21,9 @@ from tubeclimb.robot.model import Robot
 class IKSolution(NamedTuple):
     """Raw IK over broadcast arrays; see :func:`ik_arrays`."""
 
-    q: np.ndarray          #: (..., 2) joint angles; NaN where unreachable
+    q: np.ndarray  #: (..., 2) joint angles; NaN where unreachable
     reachable: np.ndarray  #: (...) bool, foot within the annulus |l1-l2| <= r <= l1+l2
-    within: np.ndarray     #: (...) bool, reachable and both angles inside the (shrunk) limits
+    within: np.ndarray  #: (...) bool, reachable and both angles inside the (shrunk) limits
 
 
 def wrap_into(q: np.ndarray, lo: np.ndarray) -> np.ndarray:
@@ -108,9 +108,7 @@ def leg_fk(robot: Robot, leg: int, q: ArrayLike) -> tuple[np.ndarray, np.ndarray
     )
 
 
-def stance_links(
-    robot: Robot, base_xy: ArrayLike, yaw: float, feet_world: ArrayLike
-) -> np.ndarray:
+def stance_links(robot: Robot, base_xy: ArrayLike, yaw: float, feet_world: ArrayLike) -> np.ndarray:
     """(4, 3, 2) plate-frame hip, knee and foot of each leg for one stance (mm), for drawing.
 
     Uses the closed-form IK; legs out of reach get NaN knees (draw them as missing).
@@ -121,8 +119,13 @@ def stance_links(
     feet_w = np.asarray(feet_world, dtype=np.float64).reshape(4, 2)
     feet_b = to_base(feet_w, base, yaw)
     sol = ik_arrays(
-        robot.hips, robot.link1, robot.link2, robot.knee_sign,
-        robot.hip_limits, robot.knee_limits, feet_b,
+        robot.hips,
+        robot.link1,
+        robot.link2,
+        robot.knee_sign,
+        robot.hip_limits,
+        robot.knee_limits,
+        feet_b,
     )
     knee_b, _ = fk_arrays(robot.hips, robot.link1, robot.link2, sol.q)
     return np.stack([to_world(robot.hips, base, yaw), to_world(knee_b, base, yaw), feet_w], axis=1)

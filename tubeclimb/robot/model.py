@@ -40,12 +40,12 @@ class Robot:
 
     config: RobotConfig
     name: str = field(init=False)
-    hips: np.ndarray = field(init=False)          #: (4, 2) hip positions, base frame
-    link1: np.ndarray = field(init=False)         #: (4,) hip-to-knee lengths
-    link2: np.ndarray = field(init=False)         #: (4,) knee-to-toe lengths
-    hip_limits: np.ndarray = field(init=False)    #: (4, 2) [lo, hi]
-    knee_limits: np.ndarray = field(init=False)   #: (4, 2) [lo, hi]
-    knee_sign: np.ndarray = field(init=False)     #: (4,) +1 / -1: the elbow branch
+    hips: np.ndarray = field(init=False)  #: (4, 2) hip positions, base frame
+    link1: np.ndarray = field(init=False)  #: (4,) hip-to-knee lengths
+    link2: np.ndarray = field(init=False)  #: (4,) knee-to-toe lengths
+    hip_limits: np.ndarray = field(init=False)  #: (4, 2) [lo, hi]
+    knee_limits: np.ndarray = field(init=False)  #: (4, 2) [lo, hi]
+    knee_sign: np.ndarray = field(init=False)  #: (4,) +1 / -1: the elbow branch
     nominal_feet: np.ndarray = field(init=False)  #: (4, 2) base frame
     link_radius: float = field(init=False)
     base_half_size: np.ndarray = field(init=False)  #: (2,)

@@ -88,9 +88,9 @@ class StanceResult:
 class LegSolution:
     """Numerical IK of one leg: the joint values (hip, knee in rad; toe in mm) and a verdict."""
 
-    code: Failure          #: OK, UNREACHABLE or JOINT_LIMIT
-    q: np.ndarray | None   #: (3,) hip, knee (rad), toe extension (mm); None if unreachable
-    error_mm: float        #: forward-check position error of the best solution
+    code: Failure  #: OK, UNREACHABLE or JOINT_LIMIT
+    q: np.ndarray | None  #: (3,) hip, knee (rad), toe extension (mm); None if unreachable
+    error_mm: float  #: forward-check position error of the best solution
 
 
 #: Collision margin for boxes and cylinders, m (see ``_build``).
@@ -179,8 +179,12 @@ class PyBulletStanceChecker:
         for k in range(0, len(types), _MAX_COMPOUND):
             sl = slice(k, k + _MAX_COMPOUND)
             shape = p.createCollisionShapeArray(
-                shapeTypes=types[sl], radii=radii[sl], halfExtents=halves[sl],
-                lengths=lengths[sl], collisionFramePositions=pos[sl], physicsClientId=cid,
+                shapeTypes=types[sl],
+                radii=radii[sl],
+                halfExtents=halves[sl],
+                lengths=lengths[sl],
+                collisionFramePositions=pos[sl],
+                physicsClientId=cid,
             )
             body = p.createMultiBody(
                 baseMass=0.0, baseCollisionShapeIndex=shape, physicsClientId=cid
@@ -211,7 +215,9 @@ class PyBulletStanceChecker:
         bx, by = np.asarray(base_xy, dtype=float)
         quat = p.getQuaternionFromEuler([0.0, 0.0, float(yaw)])
         p.resetBasePositionAndOrientation(
-            self.body, [bx * MM, by * MM, self.robot.leg_height * MM], quat,
+            self.body,
+            [bx * MM, by * MM, self.robot.leg_height * MM],
+            quat,
             physicsClientId=self.cid,
         )
 
@@ -242,8 +248,12 @@ class PyBulletStanceChecker:
             p.resetJointState(body, j_knee, seed[1], physicsClientId=cid)
             p.resetJointState(body, j_toe, rb.toe_hold_extension * MM, physicsClientId=cid)
             sol = p.calculateInverseKinematics(
-                body, j_toe, target, jointDamping=damping,
-                maxNumIterations=self.max_iterations, residualThreshold=1e-10,
+                body,
+                j_toe,
+                target,
+                jointDamping=damping,
+                maxNumIterations=self.max_iterations,
+                residualThreshold=1e-10,
                 physicsClientId=cid,
             )
             # calculateInverseKinematics returns one value per movable joint, in joint order.
@@ -310,14 +320,16 @@ class PyBulletStanceChecker:
         for a, b in combinations(range(4), 2):
             if any(
                 self._any_closer(self.body, la, lb, mm)
-                for la in (3 * a, 3 * a + 1) for lb in (3 * b, 3 * b + 1)
+                for la in (3 * a, 3 * a + 1)
+                for lb in (3 * b, 3 * b + 1)
             ):
                 leg_pairs.setdefault(a, LEGS[b])
                 leg_pairs.setdefault(b, LEGS[a])
         for i in range(4):
             if any(
                 self._any_closer(body, link, None, mm)
-                for body in self.keepout_bodies for link in (3 * i, 3 * i + 1)
+                for body in self.keepout_bodies
+                for link in (3 * i, 3 * i + 1)
             ):
                 return StanceResult(False, LEGS[i], "keep-out", Failure.KEEP_OUT)
             if self.leg_body_collision(i):

@@ -56,9 +56,9 @@ class Failure(IntEnum):
 class StanceReport:
     """Result of :meth:`StanceChecker.check` for M stances."""
 
-    ok: np.ndarray     #: (M,) bool, all four legs OK
+    ok: np.ndarray  #: (M,) bool, all four legs OK
     codes: np.ndarray  #: (M, 4) int8 :class:`Failure` per leg
-    q: np.ndarray      #: (M, 4, 2) joint angles, rad; NaN where unreachable
+    q: np.ndarray  #: (M, 4, 2) joint angles, rad; NaN where unreachable
 
     def first_failure(self) -> tuple[np.ndarray, np.ndarray]:
         """Per stance, the leg index (-1 if feasible) and code that a sequential check reports.
@@ -145,9 +145,7 @@ class StanceChecker:
         )
 
     # ----------------------------------------------------------------- public API
-    def check(
-        self, base_xy: ArrayLike, yaw: ArrayLike, feet_world: ArrayLike
-    ) -> StanceReport:
+    def check(self, base_xy: ArrayLike, yaw: ArrayLike, feet_world: ArrayLike) -> StanceReport:
         """Check M stances: base (M,2) or (2,), yaw (M,) or scalar, feet (M,4,2) or (4,2)."""
         base = np.atleast_2d(np.asarray(base_xy, dtype=np.float64))
         m = base.shape[0]
@@ -194,8 +192,15 @@ class StanceChecker:
         feet_b = to_base(feet, base[:, None, :], yaw[:, None])
         hips = rb.hips[idx]
         sol = ik_arrays(
-            hips, rb.link1[idx], rb.link2[idx], rb.knee_sign[idx],
-            rb.hip_limits[idx], rb.knee_limits[idx], feet_b, mm, rad,
+            hips,
+            rb.link1[idx],
+            rb.link2[idx],
+            rb.knee_sign[idx],
+            rb.hip_limits[idx],
+            rb.knee_limits[idx],
+            feet_b,
+            mm,
+            rad,
         )
         q = sol.q
         within = sol.within
@@ -221,8 +226,12 @@ class StanceChecker:
         gap_ab = box_lo[:, pa] - reach <= box_hi[:, pb]
         gap_ba = box_lo[:, pb] - reach <= box_hi[:, pa]
         near = (
-            within[:, pa] & within[:, pb]
-            & gap_ab[..., 0] & gap_ab[..., 1] & gap_ba[..., 0] & gap_ba[..., 1]
+            within[:, pa]
+            & within[:, pb]
+            & gap_ab[..., 0]
+            & gap_ab[..., 1]
+            & gap_ba[..., 0]
+            & gap_ba[..., 1]
         )
         rows, pair = np.nonzero(near)
         if rows.size:

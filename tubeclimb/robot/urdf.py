@@ -45,8 +45,14 @@ def _capsule_link(name: str, length_mm: float, radius_mm: float) -> str:
 
 
 def _joint(
-    name: str, kind: str, parent: str, child: str, xyz: tuple[float, float, float],
-    axis: str, lower: float, upper: float,
+    name: str,
+    kind: str,
+    parent: str,
+    child: str,
+    xyz: tuple[float, float, float],
+    axis: str,
+    lower: float,
+    upper: float,
 ) -> str:
     return (
         f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
@@ -74,18 +80,34 @@ def robot_urdf(robot: Robot) -> str:
         hip = robot.hips[i] * MM
         parts += [
             _joint(
-                f"{leg}_hip_yaw", "revolute", "base_link", f"{leg}_link1",
-                (hip[0], hip[1], 0.0), "0 0 1", *robot.hip_limits[i].tolist(),
+                f"{leg}_hip_yaw",
+                "revolute",
+                "base_link",
+                f"{leg}_link1",
+                (hip[0], hip[1], 0.0),
+                "0 0 1",
+                *robot.hip_limits[i].tolist(),
             ),
             _capsule_link(f"{leg}_link1", l1, robot.link_radius),
             _joint(
-                f"{leg}_knee_yaw", "revolute", f"{leg}_link1", f"{leg}_link2",
-                (l1 * MM, 0.0, 0.0), "0 0 1", *robot.knee_limits[i].tolist(),
+                f"{leg}_knee_yaw",
+                "revolute",
+                f"{leg}_link1",
+                f"{leg}_link2",
+                (l1 * MM, 0.0, 0.0),
+                "0 0 1",
+                *robot.knee_limits[i].tolist(),
             ),
             _capsule_link(f"{leg}_link2", l2, robot.link_radius),
             _joint(
-                f"{leg}_toe", "prismatic", f"{leg}_link2", f"{leg}_toe",
-                (l2 * MM, 0.0, -toe_len * MM), "0 0 -1", 0.0, robot.toe_stroke * MM,
+                f"{leg}_toe",
+                "prismatic",
+                f"{leg}_link2",
+                f"{leg}_toe",
+                (l2 * MM, 0.0, -toe_len * MM),
+                "0 0 -1",
+                0.0,
+                robot.toe_stroke * MM,
             ),
             f'<link name="{leg}_toe"><visual>'
             f'<origin xyz="0 0 {toe_len * MM / 2:.6g}"/><geometry>{toe_geom}</geometry>'

@@ -56,8 +56,8 @@ class ReachRegion:
     """Per-leg reach raster in the base frame (mm)."""
 
     origin: np.ndarray  #: (2,) base-frame position of raster cell (0, 0), mm
-    spacing: float      #: raster spacing, mm
-    mask: np.ndarray    #: (4, H, W) bool, cell (r, c) at origin + spacing * (c, r)
+    spacing: float  #: raster spacing, mm
+    mask: np.ndarray  #: (4, H, W) bool, cell (r, c) at origin + spacing * (c, r)
 
     def points(self, leg: int) -> np.ndarray:
         """(K, 2) base-frame centres of the reachable cells of ``leg``, mm."""
@@ -73,10 +73,10 @@ class ReachRegion:
 class Workspace:
     """Action set of foot-point offsets and which leg can use which (see module docstring)."""
 
-    offsets: np.ndarray     #: (N, 2) int64 lattice vectors ij
+    offsets: np.ndarray  #: (N, 2) int64 lattice vectors ij
     offsets_xy: np.ndarray  #: (N, 2) float, the same in the plate frame, mm
-    leg_valid: np.ndarray   #: (4, N) bool
-    witness: np.ndarray     #: (4, N, 2) base-frame foot f (mm) with f, f + R(-yaw) v verified
+    leg_valid: np.ndarray  #: (4, N) bool
+    witness: np.ndarray  #: (4, N, 2) base-frame foot f (mm) with f, f + R(-yaw) v verified
     witness_yaw: np.ndarray  #: (4, N) the yaw (rad) of that witness; NaN where not valid
     reach: ReachRegion
     lattice_kind: str
@@ -202,7 +202,8 @@ def compute_workspace(
         depth = np.stack([ndimage.distance_transform_edt(m) for m in reach.mask])
         diam = max(
             float(np.ptp(reach.points(k), axis=0).max()) * np.sqrt(2.0) + 2 * g
-            for k in range(4) if reach.mask[k].any()
+            for k in range(4)
+            if reach.mask[k].any()
         )
         cand = _lattice_vectors(lattice, diam)
         basis = _basis(lattice)
@@ -224,13 +225,13 @@ def compute_workspace(
                     if abs(dc) >= w or abs(dr) >= h:
                         continue
                     # Cells f (rows r, cols c) with f in the region and f + u in the region.
-                    src = m[max(0, -dr):h - max(0, dr), max(0, -dc):w - max(0, dc)]
-                    dst = m[max(0, dr):h - max(0, -dr), max(0, dc):w - max(0, -dc)]
+                    src = m[max(0, -dr) : h - max(0, dr), max(0, -dc) : w - max(0, dc)]
+                    dst = m[max(0, dr) : h - max(0, -dr), max(0, dc) : w - max(0, -dc)]
                     both = src & dst
                     if not both.any():
                         continue
-                    d_src = dep[max(0, -dr):h - max(0, dr), max(0, -dc):w - max(0, dc)]
-                    d_dst = dep[max(0, dr):h - max(0, -dr), max(0, dc):w - max(0, -dc)]
+                    d_src = dep[max(0, -dr) : h - max(0, dr), max(0, -dc) : w - max(0, dc)]
+                    d_dst = dep[max(0, dr) : h - max(0, -dr), max(0, dc) : w - max(0, -dc)]
                     score = np.where(both, np.minimum(d_src, d_dst), -1.0)
                     order = np.argsort(score, axis=None)[::-1][:_VERIFY_TRIES]
                     for flat in order:
@@ -278,9 +279,11 @@ def _save(ws: Workspace, path: Path) -> None:
         reach_origin=ws.reach.origin,
         reach_spacing=np.float64(ws.reach.spacing),
         reach_mask=ws.reach.mask,
-        meta=np.array(json.dumps(
-            {"kind": ws.lattice_kind, "pitch": ws.pitch, "yaws": list(ws.yaws), "key": ws.key}
-        )),
+        meta=np.array(
+            json.dumps(
+                {"kind": ws.lattice_kind, "pitch": ws.pitch, "yaws": list(ws.yaws), "key": ws.key}
+            )
+        ),
     )
     tmp.replace(path)  # atomic: a concurrent reader never sees half a file
 
@@ -367,8 +370,10 @@ def plot_workspace(
     import matplotlib.pyplot as plt
     from matplotlib.patches import Rectangle
 
-    out = Path(path) if path is not None else (
-        runs_dir() / "workspace" / f"{robot.name}-{ws.lattice_kind}-{ws.pitch:g}.png"
+    out = (
+        Path(path)
+        if path is not None
+        else (runs_dir() / "workspace" / f"{robot.name}-{ws.lattice_kind}-{ws.pitch:g}.png")
     )
     out.parent.mkdir(parents=True, exist_ok=True)
     basis = _basis(lattice)
@@ -427,8 +432,10 @@ def main() -> None:
         ws = compute_or_load_workspace(robot, lattice)
         png = plot_workspace(ws, robot, lattice)
         per_leg = ws.leg_valid.sum(axis=1).tolist()
-        print(f"{kind} {pitch} mm: N = {ws.n} (per leg {per_leg}), "
-              f"{time.perf_counter() - t0:.1f} s, {png}")
+        print(
+            f"{kind} {pitch} mm: N = {ws.n} (per leg {per_leg}), "
+            f"{time.perf_counter() - t0:.1f} s, {png}"
+        )
 
 
 if __name__ == "__main__":

@@ -23,10 +23,24 @@ IntArray = NDArray[np.int64]
 
 
 @no_refcount
-def trajectory_feasible_nb(bx: float, by: float, ex: float, ey: float, step: float, c: float,
-                           s: float, feet: FloatArray, legs: FloatArray, consts: FloatArray,
-                           table: NDArray[np.int16], split: IntArray, links: IntArray,
-                           work: FloatArray, first: int, end_known: bool) -> bool:
+def trajectory_feasible_nb(
+    bx: float,
+    by: float,
+    ex: float,
+    ey: float,
+    step: float,
+    c: float,
+    s: float,
+    feet: FloatArray,
+    legs: FloatArray,
+    consts: FloatArray,
+    table: NDArray[np.int16],
+    split: IntArray,
+    links: IntArray,
+    work: FloatArray,
+    first: int,
+    end_known: bool,
+) -> bool:
     """Every sample of ``straight_trajectory(base, end, step)`` feasible (end included).
 
     The caller has checked the first sample (the base itself: the landing stance) and, with
@@ -47,13 +61,28 @@ def trajectory_feasible_nb(bx: float, by: float, ex: float, ey: float, step: flo
     return True
 
 
-
 @inline  # into landing_geometry_nb, whose code it was: compiled there, without refcounts
 def plan_landing_motions_nb(
-    bx: float, by: float, px: float, py: float, sup: FloatArray, nrm: FloatArray,
-    off: FloatArray, c: float, s: float, margin: float, grid: FloatArray, step: float,
-    feet: FloatArray, legs: FloatArray, consts: FloatArray, table: NDArray[np.int16],
-    split: IntArray, links: IntArray, work: FloatArray, swing: int,
+    bx: float,
+    by: float,
+    px: float,
+    py: float,
+    sup: FloatArray,
+    nrm: FloatArray,
+    off: FloatArray,
+    c: float,
+    s: float,
+    margin: float,
+    grid: FloatArray,
+    step: float,
+    feet: FloatArray,
+    legs: FloatArray,
+    consts: FloatArray,
+    table: NDArray[np.int16],
+    split: IntArray,
+    links: IntArray,
+    work: FloatArray,
+    swing: int,
 ) -> tuple[bool, float, float]:
     """The base motion of one landing: (found, target x, target y), mm, plate frame.
 
@@ -75,10 +104,13 @@ def plan_landing_motions_nb(
         return False, np.nan, np.nan
     # Every path starts at the landing stance, feasible (checked by the caller): the planner's
     # START_INFEASIBLE cannot occur, and no path needs its first sample tested again.
-    if (in_region_nb(px, py, nrm, off)
-            and feasible_nb(px, py, c, s, feet, legs, consts, table, split, links, work, swing)
-            and trajectory_feasible_nb(bx, by, px, py, step, c, s, feet, legs, consts, table,
-                                       split, links, work, swing, True)):
+    if (
+        in_region_nb(px, py, nrm, off)
+        and feasible_nb(px, py, c, s, feet, legs, consts, table, split, links, work, swing)
+        and trajectory_feasible_nb(
+            bx, by, px, py, step, c, s, feet, legs, consts, table, split, links, work, swing, True
+        )
+    ):
         return True, px, py
     d0 = c * px + s * py
     d1 = -s * px + c * py
@@ -89,9 +121,11 @@ def plan_landing_motions_nb(
         ex = c * u0 - s * u1
         ey = s * u0 + c * u1
         if not in_region_nb(ex, ey, nrm, off) or not feasible_nb(
-                ex, ey, c, s, feet, legs, consts, table, split, links, work, swing):
+            ex, ey, c, s, feet, legs, consts, table, split, links, work, swing
+        ):
             continue
-        if trajectory_feasible_nb(bx, by, ex, ey, step, c, s, feet, legs, consts, table, split,
-                                  links, work, swing, True):
+        if trajectory_feasible_nb(
+            bx, by, ex, ey, step, c, s, feet, legs, consts, table, split, links, work, swing, True
+        ):
             return True, ex, ey
     return False, np.nan, np.nan

@@ -31,7 +31,6 @@ def _segment_distance2(px: float, py: float, ax: float, ay: float, bx: float, by
     return gx * gx + gy * gy
 
 
-
 #: Half-width (mm) of the band around the clearance in which a link distance from the
 #: closed-form knees is not trusted to fall on the same side as the reference route's: such a
 #: stance is decided again with the reference (trigonometric) knees. The two knees agree to
@@ -121,10 +120,14 @@ def link_distance_nb(legs: FloatArray, work: FloatArray, links: IntArray, k: int
     q0x, q0y = _joint(legs, work, b, lb)
     q1x, q1y = _joint(legs, work, b, lb + 1)
     d2 = min(
-        min(_segment_distance2(p0x, p0y, q0x, q0y, q1x, q1y),
-            _segment_distance2(p1x, p1y, q0x, q0y, q1x, q1y)),
-        min(_segment_distance2(q0x, q0y, p0x, p0y, p1x, p1y),
-            _segment_distance2(q1x, q1y, p0x, p0y, p1x, p1y)),
+        min(
+            _segment_distance2(p0x, p0y, q0x, q0y, q1x, q1y),
+            _segment_distance2(p1x, p1y, q0x, q0y, q1x, q1y),
+        ),
+        min(
+            _segment_distance2(q0x, q0y, p0x, p0y, p1x, p1y),
+            _segment_distance2(q1x, q1y, p0x, p0y, p1x, p1y),
+        ),
     )
     dist = math.sqrt(d2)
     dpx, dpy, dqx, dqy = p1x - p0x, p1y - p0y, q1x - q0x, q1y - q0y
@@ -138,8 +141,9 @@ def link_distance_nb(legs: FloatArray, work: FloatArray, links: IntArray, k: int
 
 
 @no_refcount
-def links_collide_nb(legs: FloatArray, consts: FloatArray, links: IntArray, work: FloatArray
-                   ) -> bool:
+def links_collide_nb(
+    legs: FloatArray, consts: FloatArray, links: IntArray, work: FloatArray
+) -> bool:
     """Some link pair closer than the clearance, with the knees in ``work``."""
     for k in range(links.shape[0]):  # noqa: SIM110 (a loop compiles; a generator would not)
         if link_distance_nb(legs, work, links, k) < consts[CLEAR]:
@@ -170,4 +174,3 @@ def _joint(legs: FloatArray, work: FloatArray, leg: int, point: int) -> tuple[fl
     if point == 1:
         return work[leg, 4], work[leg, 5]
     return work[leg, 0], work[leg, 1]
-

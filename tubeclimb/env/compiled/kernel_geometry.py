@@ -30,21 +30,48 @@ class KernelGeometry:
     :class:`~tubeclimb.planners.base_motion.BaseMotionPlanner` (with ``tie_break="grid"``).
     """
 
-    def __init__(self, feasibility: Any, planner: Any, *, yaw: float, rect_margin: float,
-                 threshold: float, max_offset: float | None, nominal_offset: FloatArray,
-                 basis: FloatArray, subdivisions: int) -> None:
+    def __init__(
+        self,
+        feasibility: Any,
+        planner: Any,
+        *,
+        yaw: float,
+        rect_margin: float,
+        threshold: float,
+        max_offset: float | None,
+        nominal_offset: FloatArray,
+        basis: FloatArray,
+        subdivisions: int,
+    ) -> None:
         if planner.tie_break != "grid" or not planner.stay_in_rectangle:
-            raise ValueError("the kernel implements the planner with tie_break='grid' and "
-                             "stay_in_rectangle=True")
+            raise ValueError(
+                "the kernel implements the planner with tie_break='grid' and stay_in_rectangle=True"
+            )
         self.c, self.s = float(np.cos(yaw)), float(np.sin(yaw))
         f, rb = feasibility, feasibility.robot
         table, corners = stance_table(f.certain, f.extent)
-        legs = np.column_stack([
-            rb.hips, rb.link1, rb.link2, rb.knee_sign, np.asarray(rb.hip_limits)[:, 0],
-            f.origins, corners,
-        ]).astype(np.float64)
-        consts = np.array([f.cell, f.size, f.clearance, f.split_gap, bool(f.other_pairs),
-                           exact_reciprocal(float(f.cell))], dtype=np.float64)
+        legs = np.column_stack(
+            [
+                rb.hips,
+                rb.link1,
+                rb.link2,
+                rb.knee_sign,
+                np.asarray(rb.hip_limits)[:, 0],
+                f.origins,
+                corners,
+            ]
+        ).astype(np.float64)
+        consts = np.array(
+            [
+                f.cell,
+                f.size,
+                f.clearance,
+                f.split_gap,
+                bool(f.other_pairs),
+                exact_reciprocal(float(f.cell)),
+            ],
+            dtype=np.float64,
+        )
         #: The stance tables and robot, spread into every compiled call (``*self.stance``).
         self.stance = StanceTables(
             legs=np.ascontiguousarray(legs),
@@ -79,8 +106,9 @@ class KernelGeometry:
         reach = float(np.max(np.linalg.norm(rb.hips, axis=1) + rb.link1 + rb.link2))
         self.keepout_clear = float(feasibility.keepout_radius) + 2.0 * reach
 
-    def start_base(self, feet_xy: FloatArray, centre: FloatArray, threshold: float,
-                   feasible: Any) -> FloatArray | None:
+    def start_base(
+        self, feet_xy: FloatArray, centre: FloatArray, threshold: float, feasible: Any
+    ) -> FloatArray | None:
         """The start base of a stance (``EpisodeSampler.start_base``'s rule), or None.
 
         ``feasible(base (1, 2), feet (1, 4, 2))`` decides the stance where the tables do not
@@ -90,8 +118,19 @@ class KernelGeometry:
         centre = np.ascontiguousarray(centre, dtype=np.float64)
         sup = self.support
         near = not self.applies(centre)  # the start base lies within reach of the centre
-        if not start_base_nb(feet, centre, self.c, self.s, float(threshold), sup.basis,
-                             sup.inv_basis, sup.subdivisions, not near, *self.stance, out):
+        if not start_base_nb(
+            feet,
+            centre,
+            self.c,
+            self.s,
+            float(threshold),
+            sup.basis,
+            sup.inv_basis,
+            sup.subdivisions,
+            not near,
+            *self.stance,
+            out,
+        ):
             return None
         if near and not bool(feasible(out[None], feet[None])[0]):
             return None
@@ -103,8 +142,14 @@ class KernelGeometry:
         None (``EpisodeSampler.free_holes``'s rule)."""
         out = np.empty((4, 2), dtype=np.int64)
         sup = self.support
-        ok = free_holes_nb(np.ascontiguousarray(feet_xy, dtype=np.float64), sup.basis,
-                           sup.inv_basis, codes.codes, codes.lo, out)
+        ok = free_holes_nb(
+            np.ascontiguousarray(feet_xy, dtype=np.float64),
+            sup.basis,
+            sup.inv_basis,
+            codes.codes,
+            codes.lo,
+            out,
+        )
         return out if ok else None
 
     def applies(self, base: FloatArray) -> bool:
@@ -112,13 +157,40 @@ class KernelGeometry:
         ko = self.keepouts
         return ko is None or bool(np.min(ko.distance(base)) > self.keepout_clear)
 
-    def table(self, base: FloatArray, feet_ij: IntArray, feet_xy: FloatArray, swing: int,
-              dest: FloatArray, offsets: IntArray, offsets_xy: FloatArray,
-              valid: NDArray[np.bool_], codes: NDArray[np.int8], lo: IntArray,
-              skip_blocked: bool, out: tuple) -> int:
+    def table(
+        self,
+        base: FloatArray,
+        feet_ij: IntArray,
+        feet_xy: FloatArray,
+        swing: int,
+        dest: FloatArray,
+        offsets: IntArray,
+        offsets_xy: FloatArray,
+        valid: NDArray[np.bool_],
+        codes: NDArray[np.int8],
+        lo: IntArray,
+        skip_blocked: bool,
+        out: tuple,
+    ) -> int:
         """Stages 1-6 and the plate on top, into ``out`` = (rel, plate, desired, raw_target,
         reasons, mask, target) (see :func:`~.table.landing_table_nb`); the number of landable
         actions."""
-        return landing_table_nb(base, feet_ij, feet_xy, swing, dest, offsets, offsets_xy, valid,
-                                codes, lo, skip_blocked, self.c, self.s, self._support_args,
-                                self._planner_args, *self.stance, *out)
+        return landing_table_nb(
+            base,
+            feet_ij,
+            feet_xy,
+            swing,
+            dest,
+            offsets,
+            offsets_xy,
+            valid,
+            codes,
+            lo,
+            skip_blocked,
+            self.c,
+            self.s,
+            self._support_args,
+            self._planner_args,
+            *self.stance,
+            *out,
+        )

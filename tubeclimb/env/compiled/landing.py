@@ -33,12 +33,26 @@ NO_BASE_MOTION = int(Reason.NO_BASE_MOTION)
 
 @no_refcount
 def landing_geometry_nb(
-    base: FloatArray, feet_xy: FloatArray, swing: int, dest: FloatArray, idx: IntArray,
-    offsets_xy: FloatArray, c: float, s: float, sup_params: Any, planner_params: Any,
-    legs: FloatArray, consts: FloatArray, table: NDArray[np.int16],
-    split: IntArray, links: IntArray,
-    reasons: NDArray[np.int8], desired: FloatArray, target: FloatArray,
-    feet: FloatArray, scratch: FloatArray,
+    base: FloatArray,
+    feet_xy: FloatArray,
+    swing: int,
+    dest: FloatArray,
+    idx: IntArray,
+    offsets_xy: FloatArray,
+    c: float,
+    s: float,
+    sup_params: Any,
+    planner_params: Any,
+    legs: FloatArray,
+    consts: FloatArray,
+    table: NDArray[np.int16],
+    split: IntArray,
+    links: IntArray,
+    reasons: NDArray[np.int8],
+    desired: FloatArray,
+    target: FloatArray,
+    feet: FloatArray,
+    scratch: FloatArray,
 ) -> None:
     """Stages 4-6 for candidates ``idx``: fill ``reasons``, ``desired`` and ``target`` (N, ...).
 
@@ -73,8 +87,9 @@ def landing_geometry_nb(
                 v += 1
         cx = (((feet[0, 0] + feet[1, 0]) + feet[2, 0]) + feet[3, 0]) / 4.0 - nominal[0]
         cy = (((feet[0, 1] + feet[1, 1]) + feet[2, 1]) + feet[3, 1]) / 4.0 - nominal[1]
-        support_halfplanes_nb(sup, c, s, rect_margin, threshold, cx, cy, max_offset, use_centre,
-                              nrm, off)
+        support_halfplanes_nb(
+            sup, c, s, rect_margin, threshold, cx, cy, max_offset, use_centre, nrm, off
+        )
         px, py, ok = project_onto_region_nb(dest[0], dest[1], nrm, off)
         if not ok:
             reasons[a] = NO_STABLE_REGION
@@ -82,8 +97,27 @@ def landing_geometry_nb(
         px, py = snap_inside_nb(px, py, nrm, off, basis, inv, sub)
         desired[a, 0], desired[a, 1] = px, py
         found, tx, ty = plan_landing_motions_nb(
-            bx, by, px, py, sup, nrm, off, c, s, margin, grid, step, feet, legs, consts, table,
-            split, links, work, swing)
+            bx,
+            by,
+            px,
+            py,
+            sup,
+            nrm,
+            off,
+            c,
+            s,
+            margin,
+            grid,
+            step,
+            feet,
+            legs,
+            consts,
+            table,
+            split,
+            links,
+            work,
+            swing,
+        )
         if found:
             reasons[a] = 0
             target[a, 0], target[a, 1] = tx, ty

@@ -18,10 +18,22 @@ IntArray = NDArray[np.int64]
 
 
 @no_refcount
-def memo_key_nb(base: FloatArray, goal: FloatArray, feet_ij: IntArray, swing: int,
-                basis: FloatArray, inv: FloatArray, near_goal: float, bins: int, sub: float,
-                far: float, key_scale: float, key_shift: float, dest: FloatArray, ref: FloatArray
-              ) -> tuple[int, int, int, int, int, int, int, int, int, int, int, int, int, int]:
+def memo_key_nb(
+    base: FloatArray,
+    goal: FloatArray,
+    feet_ij: IntArray,
+    swing: int,
+    basis: FloatArray,
+    inv: FloatArray,
+    near_goal: float,
+    bins: int,
+    sub: float,
+    far: float,
+    key_scale: float,
+    key_shift: float,
+    dest: FloatArray,
+    ref: FloatArray,
+) -> tuple[int, int, int, int, int, int, int, int, int, int, int, int, int, int]:
     """``LandingOracle.destination`` into ``dest`` (2,), the swing foot's centre into ``ref``
     (2,), and ``LandingOracle.memo_key``'s 14 integers (all mm; see those methods)."""
     bx, by = base[0], base[1]
@@ -42,14 +54,28 @@ def memo_key_nb(base: FloatArray, goal: FloatArray, feet_ij: IntArray, swing: in
     ref[0] = basis[0, 0] * si + basis[0, 1] * sj
     ref[1] = basis[1, 0] * si + basis[1, 1] * sj
     f = feet_ij
-    return (swing, f[0, 0] - si, f[0, 1] - sj, f[1, 0] - si, f[1, 1] - sj, f[2, 0] - si,
-            f[2, 1] - sj, f[3, 0] - si, f[3, 1] - sj, round((bx - ref[0]) * key_scale + key_shift),
-            round((by - ref[1]) * key_scale + key_shift), kind, k1, k2)
+    return (
+        swing,
+        f[0, 0] - si,
+        f[0, 1] - sj,
+        f[1, 0] - si,
+        f[1, 1] - sj,
+        f[2, 0] - si,
+        f[2, 1] - sj,
+        f[3, 0] - si,
+        f[3, 1] - sj,
+        round((bx - ref[0]) * key_scale + key_shift),
+        round((by - ref[1]) * key_scale + key_shift),
+        kind,
+        k1,
+        k2,
+    )
 
 
 @numba.njit(cache=True)
-def memo_entry_nb(rel: NDArray[np.int8], target: FloatArray, ref: FloatArray
-               ) -> tuple[IntArray, FloatArray]:
+def memo_entry_nb(
+    rel: NDArray[np.int8], target: FloatArray, ref: FloatArray
+) -> tuple[IntArray, FloatArray]:
     """The memo's arrays of a relative table: landable actions (``rel == 0``) and their
     targets relative to the swing foot ``ref`` (``LandingOracle._store``'s numpy lines)."""
     landable = np.flatnonzero(rel == 0)
@@ -58,4 +84,3 @@ def memo_entry_nb(rel: NDArray[np.int8], target: FloatArray, ref: FloatArray
         out[k, 0] = target[landable[k], 0] - ref[0]
         out[k, 1] = target[landable[k], 1] - ref[1]
     return landable, out
-

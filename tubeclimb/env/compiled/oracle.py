@@ -35,14 +35,24 @@ class CompiledLandingOracle(LandingOracle):
         super().__init__(**kwargs)
         #: The arrays of the compiled stages, gathered once.
         self.kernel = KernelGeometry(
-            self.feasibility, self.planner, yaw=self.yaw, rect_margin=self.rect_margin,
-            threshold=self.threshold, max_offset=self.max_offset,
-            nominal_offset=self.nominal_offset, basis=self.basis,
+            self.feasibility,
+            self.planner,
+            yaw=self.yaw,
+            rect_margin=self.rect_margin,
+            threshold=self.threshold,
+            max_offset=self.max_offset,
+            nominal_offset=self.nominal_offset,
+            basis=self.basis,
             subdivisions=self.subdivisions,
         )
 
     def evaluate(
-        self, plate: Any, base: FloatArray, feet_ij: IntArray, swing: int, goal: FloatArray,
+        self,
+        plate: Any,
+        base: FloatArray,
+        feet_ij: IntArray,
+        swing: int,
+        goal: FloatArray,
         feet_xy: FloatArray | None = None,
     ) -> LandingTable:
         """:meth:`LandingOracle.evaluate` with stages 1-6 and the result arrays compiled."""
@@ -56,8 +66,20 @@ class CompiledLandingOracle(LandingOracle):
         desired = np.empty((n, 2))
         if entry is not None:
             self.hits += 1
-            count = hit_table_nb(feet_ij, swing, self.offsets, codes.codes, codes.lo, *entry,
-                                 ref, plate_c, reasons, mask, target, desired)
+            count = hit_table_nb(
+                feet_ij,
+                swing,
+                self.offsets,
+                codes.codes,
+                codes.lo,
+                *entry,
+                ref,
+                plate_c,
+                reasons,
+                mask,
+                target,
+                desired,
+            )
         else:
             self.misses += 1
             rel = np.empty(n, dtype=np.int8)
@@ -67,14 +89,23 @@ class CompiledLandingOracle(LandingOracle):
             valid = self.leg_valid[swing]
             if self.kernel.applies(base):
                 count = self.kernel.table(
-                    base, feet_ij, feet_xy, swing, dest, self.offsets, self.offsets_xy, valid,
-                    codes.codes, codes.lo, not use_memo,
-                    (rel, plate_c, desired, raw, reasons, mask, target))
+                    base,
+                    feet_ij,
+                    feet_xy,
+                    swing,
+                    dest,
+                    self.offsets,
+                    self.offsets_xy,
+                    valid,
+                    codes.codes,
+                    codes.lo,
+                    not use_memo,
+                    (rel, plate_c, desired, raw, reasons, mask, target),
+                )
             else:
                 desired[:] = np.nan
                 raw[:] = np.nan
-                screen_nb(feet_ij, swing, self.offsets, valid, codes.codes, codes.lo, rel,
-                          plate_c)
+                screen_nb(feet_ij, swing, self.offsets, valid, codes.codes, codes.lo, rel, plate_c)
                 idx = todo_nb(rel, plate_c, not use_memo)
                 if len(idx):
                     self.landing_geometry(base, feet_xy, swing, dest, idx, rel, desired, raw)
@@ -82,22 +113,38 @@ class CompiledLandingOracle(LandingOracle):
             if use_memo:
                 assert key is not None  # a memo key whenever use_memo
                 self._store(key, rel, raw, ref)
-        return LandingTable(swing, mask, reasons, feet_ij[swing].copy(), self.offsets, desired,
-                            target, count)
+        return LandingTable(
+            swing, mask, reasons, feet_ij[swing].copy(), self.offsets, desired, target, count
+        )
 
-    def _lookup(self, base: FloatArray, feet_ij: IntArray, swing: int, goal: FloatArray
-                ) -> tuple[FloatArray, FloatArray, bool, tuple | None, tuple | None]:
+    def _lookup(
+        self, base: FloatArray, feet_ij: IntArray, swing: int, goal: FloatArray
+    ) -> tuple[FloatArray, FloatArray, bool, tuple | None, tuple | None]:
         """:meth:`LandingOracle._lookup` in one compiled call (:func:`.memo_key.memo_key_nb`):
         the same numbers."""
         use_memo = self._memo_allowed(base)
         dest, ref = np.empty(2), np.empty(2)
         key = memo_key_nb(
-            base, goal, feet_ij, swing, self.basis, self._inv_basis, self.near_goal,
-            self.direction_bins, float(self.subdivisions), FAR, KEY_SCALE, KEY_SHIFT, dest, ref)
+            base,
+            goal,
+            feet_ij,
+            swing,
+            self.basis,
+            self._inv_basis,
+            self.near_goal,
+            self.direction_bins,
+            float(self.subdivisions),
+            FAR,
+            KEY_SCALE,
+            KEY_SHIFT,
+            dest,
+            ref,
+        )
         return dest, ref, use_memo, key, self.memo.get(key) if use_memo else None
 
-    def _store(self, key: tuple, rel: NDArray[np.int8], target: FloatArray, ref: FloatArray
-               ) -> None:
+    def _store(
+        self, key: tuple, rel: NDArray[np.int8], target: FloatArray, ref: FloatArray
+    ) -> None:
         """:meth:`LandingOracle._store` with the entry's arrays made by compiled code."""
         if len(self.memo) >= self.max_memo:
             self.memo.clear()

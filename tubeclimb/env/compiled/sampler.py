@@ -28,8 +28,7 @@ class CompiledEpisodeSampler(EpisodeSampler):
         self._kernel = oracle.kernel
         self._plate_codes = oracle.plate_codes
 
-    def start_base(self, feet_xy: FloatArray, centred: FloatArray, plate: Any
-                   ) -> FloatArray | None:
+    def start_base(self, feet_xy: FloatArray, centred: FloatArray, plate: Any) -> FloatArray | None:
         """:meth:`EpisodeSampler.start_base`, compiled (the stance checker near keep-outs)."""
         return self._kernel.start_base(feet_xy, centred, self.threshold, self.feasible)
 

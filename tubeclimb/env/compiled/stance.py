@@ -31,8 +31,6 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 
-
-
 def exact_reciprocal(x: float) -> float:
     """``1 / x`` when multiplying by it equals dividing by ``x`` exactly (x a power of two,
     away from overflow), else 0.0 (the kernel then divides)."""
@@ -41,9 +39,20 @@ def exact_reciprocal(x: float) -> float:
 
 
 @inline
-def feasible_nb(bx: float, by: float, c: float, s: float, feet: FloatArray, legs: FloatArray,
-                consts: FloatArray, table: NDArray[np.int16],
-                split: IntArray, links: IntArray, work: FloatArray, first: int = 0) -> bool:
+def feasible_nb(
+    bx: float,
+    by: float,
+    c: float,
+    s: float,
+    feet: FloatArray,
+    legs: FloatArray,
+    consts: FloatArray,
+    table: NDArray[np.int16],
+    split: IntArray,
+    links: IntArray,
+    work: FloatArray,
+    first: int = 0,
+) -> bool:
     """``TableFeasibility.feasible`` of one stance: base (bx, by), feet (4, 2), plate frame.
 
     ``table`` (4, W0, W1) is :func:`stance_table`: the leg's x extent where its cell is
@@ -92,8 +101,9 @@ def feasible_nb(bx: float, by: float, c: float, s: float, feet: FloatArray, legs
     return not collide_nb(legs, consts, links, work)
 
 
-def stance_table(certain: NDArray[np.bool_], extent: NDArray[np.int16]
-                 ) -> tuple[NDArray[np.int16], IntArray]:
+def stance_table(
+    certain: NDArray[np.bool_], extent: NDArray[np.int16]
+) -> tuple[NDArray[np.int16], IntArray]:
     """``TableFeasibility``'s two per-leg rasters as one, cropped: (table, corners (4, 2)).
 
     The rasters span each hip's whole reach box (4 x 1124^2 cells, 15 MB for the default
@@ -118,4 +128,3 @@ def stance_table(certain: NDArray[np.bool_], extent: NDArray[np.int16]
         sub = np.where(certain[leg, i0:i1, j0:j1], extent[leg, i0:i1, j0:j1], INFEASIBLE)
         table[leg, : i1 - i0, : j1 - j0] = sub
     return table, np.array([b[:2] for b in boxes], dtype=np.int64)
-

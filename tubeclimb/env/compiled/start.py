@@ -27,9 +27,17 @@ IntArray = NDArray[np.int64]
 
 
 @numba.njit(cache=True)
-def stable_start_nb(feet_xy: FloatArray, centre: FloatArray, c: float, s: float,
-                    threshold: float, basis: FloatArray, inv: FloatArray, sub: float,
-                    out: FloatArray) -> bool:
+def stable_start_nb(
+    feet_xy: FloatArray,
+    centre: FloatArray,
+    c: float,
+    s: float,
+    threshold: float,
+    basis: FloatArray,
+    inv: FloatArray,
+    sub: float,
+    out: FloatArray,
+) -> bool:
     """The start base of a stance before its stance check (``EpisodeSampler.start_base``'s
     placement) into ``out`` (2,).
 
@@ -51,11 +59,23 @@ def stable_start_nb(feet_xy: FloatArray, centre: FloatArray, c: float, s: float,
 
 
 @numba.njit(cache=True)
-def start_base_nb(feet_xy: FloatArray, centre: FloatArray, c: float, s: float,
-                  threshold: float, basis: FloatArray, inv: FloatArray, sub: float,
-                  check: bool, legs: FloatArray, consts: FloatArray,
-                  table: NDArray[np.int16], split: IntArray, links: IntArray,
-                  out: FloatArray) -> bool:
+def start_base_nb(
+    feet_xy: FloatArray,
+    centre: FloatArray,
+    c: float,
+    s: float,
+    threshold: float,
+    basis: FloatArray,
+    inv: FloatArray,
+    sub: float,
+    check: bool,
+    legs: FloatArray,
+    consts: FloatArray,
+    table: NDArray[np.int16],
+    split: IntArray,
+    links: IntArray,
+    out: FloatArray,
+) -> bool:
     """:func:`stable_start_nb`, then (``check``) the stance at that base (:func:`feasible_nb`)."""
     if not stable_start_nb(feet_xy, centre, c, s, threshold, basis, inv, sub, out):
         return False
@@ -66,8 +86,14 @@ def start_base_nb(feet_xy: FloatArray, centre: FloatArray, c: float, s: float,
 
 
 @no_refcount
-def free_holes_nb(points: FloatArray, basis: FloatArray, inv: FloatArray,
-                  codes: NDArray[np.int8], lo: IntArray, out: IntArray) -> bool:
+def free_holes_nb(
+    points: FloatArray,
+    basis: FloatArray,
+    inv: FloatArray,
+    codes: NDArray[np.int8],
+    lo: IntArray,
+    out: IntArray,
+) -> bool:
     """``EpisodeSampler.free_holes`` of the points ``points`` (4, 2) (mm): each
     point's nearest lattice point into ``out`` (4, 2) (``Lattice.nearest_ij``'s rule: the
     nearest corner of the cell holding it, the first in corner order on a tie), and whether
@@ -94,4 +120,3 @@ def free_holes_nb(points: FloatArray, basis: FloatArray, inv: FloatArray,
         if not (0 <= u < n0 and 0 <= v < n1) or codes[u, v] != 0:
             return False
     return True
-

@@ -35,9 +35,18 @@ N_NUMBERS = 7
 
 @numba.njit(cache=True)
 def step_geometry_nb(
-    base: FloatArray, goal: FloatArray, fallback: FloatArray, start: FloatArray,
-    feet_xy: FloatArray, swing: int, new_ij: IntArray, basis: FloatArray, target: FloatArray,
-    leg_offsets: FloatArray, trajectory_step: float, out: FloatArray,
+    base: FloatArray,
+    goal: FloatArray,
+    fallback: FloatArray,
+    start: FloatArray,
+    feet_xy: FloatArray,
+    swing: int,
+    new_ij: IntArray,
+    basis: FloatArray,
+    target: FloatArray,
+    leg_offsets: FloatArray,
+    trajectory_step: float,
+    out: FloatArray,
 ) -> FloatArray:
     """The numbers of one valid move into ``out`` (:data:`N_NUMBERS`), the swing foot's new
     centre into ``feet_xy``, and the base trajectory (K + 1, 2) followed by each new sample's
@@ -125,8 +134,16 @@ def split_trajectory(both: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 @numba.njit(cache=True)
 def build_observation_nb(
-    obs: NDArray[np.float32], base: FloatArray, c: float, s: float, goal: FloatArray,
-    feet_xy: FloatArray, swing: int, mask: NDArray[np.bool_], pitch: float, bound: float,
+    obs: NDArray[np.float32],
+    base: FloatArray,
+    c: float,
+    s: float,
+    goal: FloatArray,
+    feet_xy: FloatArray,
+    swing: int,
+    mask: NDArray[np.bool_],
+    pitch: float,
+    bound: float,
 ) -> None:
     """:func:`tubeclimb.env.reference.build_observation` into ``obs`` (16 + N,), float32.
 

@@ -26,9 +26,19 @@ def in_region_nb(x: float, y: float, nrm: FloatArray, off: FloatArray) -> bool:
 
 
 @no_refcount
-def support_halfplanes_nb(sup: FloatArray, c: float, s: float, rect_margin: float,
-                          threshold: float, cx: float, cy: float, max_offset: float,
-                          use_centre: bool, nrm: FloatArray, off: FloatArray) -> None:
+def support_halfplanes_nb(
+    sup: FloatArray,
+    c: float,
+    s: float,
+    rect_margin: float,
+    threshold: float,
+    cx: float,
+    cy: float,
+    max_offset: float,
+    use_centre: bool,
+    nrm: FloatArray,
+    off: FloatArray,
+) -> None:
     """``support_halfplanes`` of one support triangle (3, 2) into ``nrm`` (7, 2), ``off`` (7,)."""
     x_lo = y_lo = np.inf
     x_hi = y_hi = -np.inf
@@ -64,8 +74,9 @@ def support_halfplanes_nb(sup: FloatArray, c: float, s: float, rect_margin: floa
 
 
 @no_refcount
-def project_onto_region_nb(d0: float, d1: float, nrm: FloatArray, off: FloatArray
-                           ) -> tuple[float, float, bool]:
+def project_onto_region_nb(
+    d0: float, d1: float, nrm: FloatArray, off: FloatArray
+) -> tuple[float, float, bool]:
     """``project_onto_region`` of one region: nearest KKT candidate (0, 1 or 2 active)."""
     h = off.shape[0]
     best = np.inf
@@ -99,8 +110,15 @@ def project_onto_region_nb(d0: float, d1: float, nrm: FloatArray, off: FloatArra
 
 
 @no_refcount
-def snap_inside_nb(x: float, y: float, nrm: FloatArray, off: FloatArray, basis: FloatArray,
-                   inv: FloatArray, sub: float) -> tuple[float, float]:
+def snap_inside_nb(
+    x: float,
+    y: float,
+    nrm: FloatArray,
+    off: FloatArray,
+    basis: FloatArray,
+    inv: FloatArray,
+    sub: float,
+) -> tuple[float, float]:
     """``snap_inside`` of one point: the nearest refined-grid corner inside its region."""
     f0 = math.floor((x * inv[0, 0] + y * inv[0, 1]) * sub)
     f1 = math.floor((x * inv[1, 0] + y * inv[1, 1]) * sub)
@@ -119,10 +137,10 @@ def snap_inside_nb(x: float, y: float, nrm: FloatArray, off: FloatArray, basis: 
     return sx, sy
 
 
-
 @inline
-def point_segment_distance_nb(px: float, py: float, ax: float, ay: float, bx: float, by: float
-                              ) -> float:
+def point_segment_distance_nb(
+    px: float, py: float, ax: float, ay: float, bx: float, by: float
+) -> float:
     """``tubeclimb.geometry.point_segment_distance`` of one point, same operation order."""
     abx, aby = bx - ax, by - ay
     apx, apy = px - ax, py - ay
@@ -135,9 +153,13 @@ def point_segment_distance_nb(px: float, py: float, ax: float, ay: float, bx: fl
 def triangle_margin_nb(px: float, py: float, tri: FloatArray) -> float:
     """``tubeclimb.geometry.triangle_margin`` of one point in one triangle (3, 2), mm."""
     x0, y0, x1, y1, x2, y2 = tri[0, 0], tri[0, 1], tri[1, 0], tri[1, 1], tri[2, 0], tri[2, 1]
-    dist = min(min(point_segment_distance_nb(px, py, x0, y0, x1, y1),
-                   point_segment_distance_nb(px, py, x1, y1, x2, y2)),
-               point_segment_distance_nb(px, py, x2, y2, x0, y0))
+    dist = min(
+        min(
+            point_segment_distance_nb(px, py, x0, y0, x1, y1),
+            point_segment_distance_nb(px, py, x1, y1, x2, y2),
+        ),
+        point_segment_distance_nb(px, py, x2, y2, x0, y0),
+    )
     area2 = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0)
     sign = 1.0 if area2 > 0.0 else (-1.0 if area2 < 0.0 else 0.0)
     c0 = ((x1 - x0) * (py - y0) - (y1 - y0) * (px - x0)) * sign
@@ -145,4 +167,3 @@ def triangle_margin_nb(px: float, py: float, tri: FloatArray) -> float:
     c2 = ((x0 - x2) * (py - y2) - (y0 - y2) * (px - x2)) * sign
     inside = c0 > 0.0 and c1 > 0.0 and c2 > 0.0 and abs(area2) > 1e-12
     return dist if inside else -dist
-

@@ -27,8 +27,14 @@ OCCUPIED = int(Reason.OCCUPIED)
 
 
 @no_refcount
-def plate_codes_nb(feet_ij: IntArray, swing: int, offsets: IntArray, codes: NDArray[np.int8],
-                   lo: IntArray, plate: NDArray[np.int8]) -> None:
+def plate_codes_nb(
+    feet_ij: IntArray,
+    swing: int,
+    offsets: IntArray,
+    codes: NDArray[np.int8],
+    lo: IntArray,
+    plate: NDArray[np.int8],
+) -> None:
     """Stage 2: the plate's own code of every target hole into ``plate`` (N,), from the
     :class:`tubeclimb.env.masks.PlateCodes` grid ``codes`` with corner ``lo`` (NO_HOLE off it)."""
     n0, n1 = codes.shape
@@ -40,8 +46,14 @@ def plate_codes_nb(feet_ij: IntArray, swing: int, offsets: IntArray, codes: NDAr
 
 @no_refcount
 def screen_nb(
-    feet_ij: IntArray, swing: int, offsets: IntArray, valid: NDArray[np.bool_],
-    codes: NDArray[np.int8], lo: IntArray, rel: NDArray[np.int8], plate: NDArray[np.int8],
+    feet_ij: IntArray,
+    swing: int,
+    offsets: IntArray,
+    valid: NDArray[np.bool_],
+    codes: NDArray[np.int8],
+    lo: IntArray,
+    rel: NDArray[np.int8],
+    plate: NDArray[np.int8],
 ) -> None:
     """Stages 1-3 of every candidate: ``rel`` (N,) the workspace and occupancy codes (the
     memoised, plate-independent part), ``plate`` (N,) the plate's codes (:func:`plate_codes_nb`).
@@ -81,8 +93,14 @@ def _final_reason(rel: int, plate: int) -> int:
 
 
 @no_refcount
-def finish_table_nb(rel: NDArray[np.int8], plate: NDArray[np.int8], raw_target: FloatArray,
-                    reasons: NDArray[np.int8], mask: NDArray[np.bool_], target: FloatArray) -> int:
+def finish_table_nb(
+    rel: NDArray[np.int8],
+    plate: NDArray[np.int8],
+    raw_target: FloatArray,
+    reasons: NDArray[np.int8],
+    mask: NDArray[np.bool_],
+    target: FloatArray,
+) -> int:
     """Final ``reasons``, ``mask`` and ``target`` (``raw_target`` where landable, else NaN)
     from the relative reasons and the plate's codes; returns the number of landable actions."""
     count = 0
@@ -98,13 +116,22 @@ def finish_table_nb(rel: NDArray[np.int8], plate: NDArray[np.int8], raw_target: 
     return count
 
 
-
 @no_refcount
 def hit_table_nb(
-    feet_ij: IntArray, swing: int, offsets: IntArray, codes: NDArray[np.int8], lo: IntArray,
-    rel: NDArray[np.int8], landable: IntArray, rel_target: FloatArray, ref: FloatArray,
-    plate: NDArray[np.int8], reasons: NDArray[np.int8], mask: NDArray[np.bool_],
-    target: FloatArray, desired: FloatArray,
+    feet_ij: IntArray,
+    swing: int,
+    offsets: IntArray,
+    codes: NDArray[np.int8],
+    lo: IntArray,
+    rel: NDArray[np.int8],
+    landable: IntArray,
+    rel_target: FloatArray,
+    ref: FloatArray,
+    plate: NDArray[np.int8],
+    reasons: NDArray[np.int8],
+    mask: NDArray[np.bool_],
+    target: FloatArray,
+    desired: FloatArray,
 ) -> int:
     """The table of a memo hit: entry (``rel``, ``landable``, their targets relative to the
     swing foot ``ref``) plus this plate's codes. Desired points are not memoised (NaN).
@@ -127,14 +154,33 @@ def hit_table_nb(
 
 @numba.njit(cache=True)
 def landing_table_nb(
-    base: FloatArray, feet_ij: IntArray, feet_xy: FloatArray, swing: int, dest: FloatArray,
-    offsets: IntArray, offsets_xy: FloatArray, valid: NDArray[np.bool_],
-    codes: NDArray[np.int8], lo: IntArray, skip_blocked: bool,
-    c: float, s: float, sup_params: Any, planner_params: Any,
-    legs: FloatArray, consts: FloatArray, table: NDArray[np.int16],
-    split: IntArray, links: IntArray,
-    rel: NDArray[np.int8], plate: NDArray[np.int8], desired: FloatArray, raw_target: FloatArray,
-    reasons: NDArray[np.int8], mask: NDArray[np.bool_], target: FloatArray,
+    base: FloatArray,
+    feet_ij: IntArray,
+    feet_xy: FloatArray,
+    swing: int,
+    dest: FloatArray,
+    offsets: IntArray,
+    offsets_xy: FloatArray,
+    valid: NDArray[np.bool_],
+    codes: NDArray[np.int8],
+    lo: IntArray,
+    skip_blocked: bool,
+    c: float,
+    s: float,
+    sup_params: Any,
+    planner_params: Any,
+    legs: FloatArray,
+    consts: FloatArray,
+    table: NDArray[np.int16],
+    split: IntArray,
+    links: IntArray,
+    rel: NDArray[np.int8],
+    plate: NDArray[np.int8],
+    desired: FloatArray,
+    raw_target: FloatArray,
+    reasons: NDArray[np.int8],
+    mask: NDArray[np.bool_],
+    target: FloatArray,
 ) -> int:
     """The whole table of one state in one call: stages 1-3 (:func:`screen_nb`), 4-6
     (:func:`landing_geometry_nb`) and the plate on top (:func:`finish_table_nb`).
@@ -148,8 +194,26 @@ def landing_table_nb(
     screen_nb(feet_ij, swing, offsets, valid, codes, lo, rel, plate)
     idx = todo_nb(rel, plate, skip_blocked)
     if idx.shape[0]:
-        landing_geometry_nb(base, feet_xy, swing, dest, idx, offsets_xy, c, s, sup_params,
-                        planner_params, legs, consts, table, split, links, rel,
-                        desired, raw_target, np.empty((4, 2)), np.empty((SCRATCH_ROWS, 2)))
+        landing_geometry_nb(
+            base,
+            feet_xy,
+            swing,
+            dest,
+            idx,
+            offsets_xy,
+            c,
+            s,
+            sup_params,
+            planner_params,
+            legs,
+            consts,
+            table,
+            split,
+            links,
+            rel,
+            desired,
+            raw_target,
+            np.empty((4, 2)),
+            np.empty((SCRATCH_ROWS, 2)),
+        )
     return finish_table_nb(rel, plate, raw_target, reasons, mask, target)
-
