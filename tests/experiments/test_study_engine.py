@@ -7,6 +7,7 @@ import shutil
 from pathlib import Path
 
 import pytest
+import yaml
 from study_helpers import TrainSpy, write_study
 
 import tubeclimb.experiments.train as train_module
@@ -120,3 +121,34 @@ def test_an_interrupted_run_stops_the_study(root: Path, tmp_path: Path) -> None:
 
     result = run_study(study, tmp_path / "study", progress=False, runner=runner)
     assert started == ["md3qn/tiny_0"] and result.interrupted
+
+
+def test_a_planner_entry_is_evaluated_like_a_run(root: Path, tmp_path: Path, spy: TrainSpy) -> None:
+    # The exact planner plays the fixed cases optimally: every case succeeds with a zero gap,
+    # and nothing is trained.
+    study = write_study(tmp_path, seeds=[0], timesteps=60)
+    data = yaml.safe_load(study.read_text())
+    data["agents"] = [{"name": "exact", "planner": "exact"}]
+    study.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    out = tmp_path / "study"
+    result = run_study(study, out, progress=False)
+    assert [o.status for o in result.outcomes] == ["done"], result.outcomes
+    assert spy.calls == []
+    markers = list((out / "runs" / "exact").rglob(MARKER))
+    assert len(markers) == 1
+    metrics = json.loads(markers[0].read_text())["evaluations"]["train_task"]["metrics"]
+    assert metrics["success_rate"] == 1.0
+    assert metrics["optimality_gap"] == 0.0
+
+
+def test_an_unknown_planner_is_one_line_before_anything_runs(
+    root: Path, tmp_path: Path, spy: TrainSpy
+) -> None:
+    study = write_study(tmp_path, seeds=[0], timesteps=60)
+    data = yaml.safe_load(study.read_text())
+    data["agents"] = [{"name": "astar", "planner": "astar"}]
+    study.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    with pytest.raises(ConfigError) as err:
+        run_study(study, tmp_path / "study", progress=False)
+    assert "\n" not in str(err.value) and "astar" in str(err.value)
+    assert spy.calls == [] and not (tmp_path / "study" / "runs").exists()

@@ -18,9 +18,9 @@ Held-out evaluation: the final model is also played on derived tasks (another ev
 seed, random plugging, other tasks) written into ``<study>/tasks/``; why and how:
 :mod:`tubeclimb.experiments.study_heldout`.
 
-Planners (``{name: exact, planner: exact}``) go through :func:`evaluate_planner`, which uses
-``tubeclimb.experiments.evaluate.evaluate_planner`` when that exists; until then a study with a
-planner entry stops before running anything with "planner X not available".
+Planners (``{name: exact, planner: exact}``) go through
+:func:`tubeclimb.experiments.evaluate.evaluate_planner` (an unknown planner name stops the study
+before it runs anything).
 
 The parts, each in its module (every public name is importable from this one too):
 

@@ -169,16 +169,15 @@ def _yaml_value(value: Any) -> str:
 
 
 def planner_support(name: str) -> Callable[..., Any]:
-    """The planner evaluator of :mod:`tubeclimb.experiments.evaluate`, or a one-line error."""
+    """:func:`tubeclimb.experiments.evaluate.evaluate_planner` for a known planner ``name``;
+    an unknown one is a one-line error before the study runs anything."""
     from tubeclimb.experiments import evaluate
 
-    fn = getattr(evaluate, "evaluate_planner", None)
-    if fn is None:
+    if name not in evaluate.PLANNERS:
         raise ConfigError(
-            f"planner {name} not available (tubeclimb.experiments.evaluate has no "
-            "evaluate_planner yet); remove it from the study's agents"
+            f"planner {name}: not a planner (allowed: {', '.join(evaluate.PLANNERS)})"
         )
-    return fn
+    return evaluate.evaluate_planner
 
 
 def evaluate_planner(name: str, task: str, episodes: int | None) -> Any:
