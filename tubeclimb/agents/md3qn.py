@@ -15,9 +15,9 @@ What changes against ``DQN`` and where:
   epsilon-random choice run over valid actions only, in the warm-up phase too; the epsilon
   coin is drawn per environment (SB3 draws one for the whole batch of envs; so does
   ``exploration_per_env=False``);
-- target (``next_state_values``): with ``double_q`` the online network picks the next action
-  (among valid ones when masking) and the target network values it; a next state without any
-  valid action is worth 0, never ``-inf``/NaN;
+- target (``next_state_values``, :mod:`tubeclimb.agents.training_step`): with ``double_q``
+  the online network picks the next action (among valid ones when masking) and the target
+  network values it; a next state without any valid action is worth 0, never ``-inf``/NaN;
 - storage: with ``use_masking`` a :class:`MaskableReplayBuffer` (``Dict`` observations:
   :class:`MaskableDictReplayBuffer`) keeps the next-state masks;
 - per-leg training (``per_leg`` with ``leg_batches``, the default): the paper's four networks
@@ -55,8 +55,8 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import polyak_update
-from torch.nn import functional as F
 
+from tubeclimb.agents import training_step
 from tubeclimb.agents.acting import (
     acting_masks,
     decayed_exploration_rate,
@@ -69,12 +69,13 @@ from tubeclimb.agents.buffers import (
     MaskableDictReplayBuffer,
     MaskableReplayBuffer,
 )
-from tubeclimb.agents.masking import bootstrap_values
 from tubeclimb.agents.next_masks import infos_with_next_masks
 from tubeclimb.agents.options import (
     HEAD_FLAGS,
+    check_exploration_decay,
     check_leg_options,
     checked_mask_slice,
+    checked_policy_kwargs,
     resolved_leg_options,
 )
 from tubeclimb.agents.policies import (
@@ -185,20 +186,10 @@ class MD3QN(DQN):
         exploration_decay_unit: Literal["step", "episode"] = "step",
         _init_setup_model: bool = True,
     ) -> None:
-        policy_kwargs = dict(policy_kwargs or {})
-        for key in HEAD_FLAGS:
-            if key in policy_kwargs:  # the flags are set once, on the algorithm (and saved there)
-                raise ValueError(
-                    f"policy_kwargs[{key!r}]: set {key} as an MD3QN argument, not a policy kwarg"
-                )
+        policy_kwargs = checked_policy_kwargs(policy_kwargs)
         if per_leg is not None:
             check_leg_options(per_leg, share_trunk, leg_batches)
-        if exploration_decay is not None and not 0.0 < exploration_decay <= 1.0:
-            raise ValueError(f"exploration_decay must be in (0, 1], got {exploration_decay}")
-        if exploration_decay_unit not in ("step", "episode"):
-            raise ValueError(
-                f"exploration_decay_unit must be 'step' or 'episode': {exploration_decay_unit!r}"
-            )
+        check_exploration_decay(exploration_decay, exploration_decay_unit)
         super().__init__(
             policy,
             env,
@@ -422,23 +413,13 @@ class MD3QN(DQN):
     def next_state_values(
         self, next_observations: th.Tensor, next_action_masks: th.Tensor | None
     ) -> th.Tensor:
-        """Bootstrap values (B, 1) of the next states, per the double / masking flags.
-
-        Double: the online network's (masked) argmax, valued by the target network; else the
-        target network's own (masked) max. Next states without a valid action are worth 0.
-        With per-leg networks, the online and target networks route the rows once, together.
-        """
-        target, online = self.q_net_target, self.q_net if self.double_q else None
+        """Bootstrap values (B, 1) of the next states, per the double / masking flags
+        (:func:`~tubeclimb.agents.training_step.next_state_values`)."""
+        online = self.q_net if self.double_q else None
         masks = next_action_masks if self.use_masking else None
-        legs = target.swing_legs_on_host(next_observations)
-        if self._lazy_targets is not None and legs is not None:
-            self._lazy_targets.flush(np.unique(legs))
-        target_raw = target.raw(next_observations, legs)
-        if online is None:
-            chooser = target.q_net.aggregate(target_raw)
-        else:
-            chooser = online(next_observations, legs)
-        return bootstrap_values(target_raw, chooser, masks, target.q_net.aggregate_at)
+        return training_step.next_state_values(
+            self.q_net_target, online, next_observations, masks, self._lazy_targets
+        )
 
     def current_q_values(
         self, observations: th.Tensor, actions: th.Tensor, leg: int | None = None
@@ -451,28 +432,22 @@ class MD3QN(DQN):
         return self.q_net.action_values(observations, actions, legs)
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
-        """SB3's DQN update with :meth:`next_state_values` as the bootstrap and
-        :meth:`current_q_values` as the regressed side; SB3's gradient clipping, without its
-        multiply-by-one."""
+        """SB3's DQN update (:func:`~tubeclimb.agents.training_step.td_loss`) with
+        :meth:`next_state_values` as the bootstrap and :meth:`current_q_values` as the regressed
+        side; SB3's gradient clipping, without its multiply-by-one."""
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
         losses = []
         for _ in range(gradient_steps):
-            replay_data, leg = self._sample_batch(batch_size)
+            env_index = self._n_updates % self.n_envs if self.trains_per_leg else None
+            replay_data, leg = training_step.sample_batch(
+                self.replay_buffer, batch_size, self._vec_normalize_env, env_index
+            )
             if self._lazy_targets is not None and leg is not None:
                 self._lazy_targets.flush([leg])  # its online network changes below
-            # For n-step replay, the discount is gamma**n (smaller after an early termination).
-            discounts = replay_data.discounts if replay_data.discounts is not None else self.gamma
-            next_masks = getattr(replay_data, "next_action_masks", None)
-            with th.no_grad():
-                next_q_values = self.next_state_values(replay_data.next_observations, next_masks)
-                target_q_values = (
-                    replay_data.rewards + (1 - replay_data.dones) * discounts * next_q_values
-                )
-            current_q_values = self.current_q_values(
-                replay_data.observations, replay_data.actions.long(), leg
+            loss = training_step.td_loss(
+                replay_data, leg, self.gamma, self.next_state_values, self.current_q_values
             )
-            loss = F.smooth_l1_loss(current_q_values, target_q_values)
             losses.append(loss.item())
             self.policy.optimizer.zero_grad()
             loss.backward()
@@ -481,17 +456,6 @@ class MD3QN(DQN):
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/loss", np.mean(losses))
-
-    def _sample_batch(self, batch_size: int) -> tuple[Any, int | None]:
-        """SB3's uniform sample, and None; with :attr:`trains_per_leg`, a batch of the
-        transitions of the leg stored last (environments take turns when there are several),
-        and that leg."""
-        buffer = self.replay_buffer
-        if not self.trains_per_leg:
-            return buffer.sample(batch_size, env=self._vec_normalize_env), None  # type: ignore[union-attr]
-        assert isinstance(buffer, LegReplayBuffer)
-        leg = buffer.last_leg(self._n_updates % self.n_envs)
-        return buffer.sample(batch_size, env=self._vec_normalize_env, leg=leg), leg
 
     def learn(
         self: SelfMD3QN,

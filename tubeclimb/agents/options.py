@@ -1,11 +1,14 @@
 """Checks of MD3QN's constructor flags: each meaningless combination is a one-line error.
 
-The per-leg options shape the per-leg networks, so they need them; the mask slice must hold
-one flag per action of a flat observation. Kept apart from the algorithm so that it reads as
-what it changes against ``DQN``.
+The head flags are MD3QN arguments, not policy kwargs; the per-leg options shape the per-leg
+networks, so they need them; the mask slice must hold one flag per action of a flat
+observation; the epsilon decay rate is a fraction. Kept apart from the algorithm so that it
+reads as what it changes against ``DQN``.
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnv
@@ -38,12 +41,33 @@ def declared_swing_slice(env: VecEnv | None) -> tuple[int, int] | None:
     return slices.pop()
 
 
+def checked_policy_kwargs(policy_kwargs: dict[str, Any] | None) -> dict[str, Any]:
+    """A copy of ``policy_kwargs``, refused when it sets a head flag: the flags are set once,
+    on the algorithm (and saved there)."""
+    policy_kwargs = dict(policy_kwargs or {})
+    for key in HEAD_FLAGS:
+        if key in policy_kwargs:
+            raise ValueError(
+                f"policy_kwargs[{key!r}]: set {key} as an MD3QN argument, not a policy kwarg"
+            )
+    return policy_kwargs
+
+
 def check_leg_options(per_leg: bool, share_trunk: bool, leg_batches: bool | None) -> None:
     """``share_trunk`` and ``leg_batches`` shape the per-leg networks: meaningless without."""
     if not per_leg:
         for name, value in (("share_trunk", share_trunk), ("leg_batches", leg_batches)):
             if value:
                 raise ValueError(f"{name}=True needs per_leg networks (per_leg is False here)")
+
+
+def check_exploration_decay(rate: float | None, unit: str) -> None:
+    """The multiplicative epsilon decay: a rate in (0, 1] (or None, SB3's linear schedule),
+    counted in env ``"step"``s or ``"episode"``s."""
+    if rate is not None and not 0.0 < rate <= 1.0:
+        raise ValueError(f"exploration_decay must be in (0, 1], got {rate}")
+    if unit not in ("step", "episode"):
+        raise ValueError(f"exploration_decay_unit must be 'step' or 'episode': {unit!r}")
 
 
 def resolved_leg_options(
