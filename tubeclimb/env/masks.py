@@ -214,6 +214,9 @@ class LandingOracle:
     tables); :func:`tubeclimb.env.world.build_world` chooses one of the two, once per task.
     """
 
+    #: Builds a memo entry's arrays from a relative table (:func:`memo_entry`).
+    make_memo_entry = staticmethod(memo_entry)
+
     def __init__(
         self,
         *,
@@ -372,10 +375,11 @@ class LandingOracle:
     def _store(
         self, key: tuple, rel: NDArray[np.int8], target: FloatArray, ref: FloatArray
     ) -> None:
-        """Memoise a relative table: its reasons, landable actions and their relative targets."""
+        """Memoise a relative table: its reasons, landable actions and their relative targets
+        (made by :attr:`make_memo_entry`, which the compiled route replaces by its twin)."""
         if len(self.memo) >= self.max_memo:
             self.memo.clear()
-        self.memo[key] = (rel, *memo_entry(rel, target, ref))
+        self.memo[key] = (rel, *self.make_memo_entry(rel, target, ref))
 
     def _lookup(
         self, base: FloatArray, feet_ij: IntArray, swing: int, goal: FloatArray

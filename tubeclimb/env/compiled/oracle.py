@@ -31,6 +31,8 @@ class CompiledLandingOracle(LandingOracle):
     grid.
     """
 
+    make_memo_entry = staticmethod(memo_entry_nb)
+
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         #: The arrays of the compiled stages, gathered once.
@@ -141,11 +143,3 @@ class CompiledLandingOracle(LandingOracle):
             ref,
         )
         return dest, ref, use_memo, key, self.memo.get(key) if use_memo else None
-
-    def _store(
-        self, key: tuple, rel: NDArray[np.int8], target: FloatArray, ref: FloatArray
-    ) -> None:
-        """:meth:`LandingOracle._store` with the entry's arrays made by compiled code."""
-        if len(self.memo) >= self.max_memo:
-            self.memo.clear()
-        self.memo[key] = (rel, *memo_entry_nb(rel, target, ref))
