@@ -1,8 +1,9 @@
 # make ablate-quick: the whole pipeline of studies/full.yaml, small enough for about 20 minutes
 # on a shared 2-core machine: the tiny task, 3 seeds, 3000-step budgets, the agents that the
 # MD3QN-against-D3QN question needs plus one shared-network variant and masked PPO, and
-# shortened held-out evaluations (5 cases each). No planners: tubeclimb.experiments.evaluate
-# has no planner support yet (a planner entry stops the study with "planner X not available").
+# shortened held-out evaluations (5 cases each). No planners: the committed docs/results/ come
+# from this file as it was run before the planners existed; add {name: greedy, planner: greedy}
+# (and exact) here and run it again to include them.
 name: quick
 description: tiny task, 3 seeds, 3000 steps; DQN, D3QN, MD3QN, shared MD3QN, MaskablePPO
 # The DQN family explores for 10 000 steps by default; a 3000-step run needs a faster decay.

@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 
 from tubeclimb.env.episodes import EpisodeSpec
 from tubeclimb.env.gait_env import TubeClimbEnv
-from tubeclimb.env.support import _TOL as REGION_TOL
+from tubeclimb.env.support import REGION_TOL
 from tubeclimb.env.termination import OscillationMonitor
 from tubeclimb.geometry import triangle_margin
 

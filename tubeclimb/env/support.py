@@ -31,7 +31,7 @@ from tubeclimb.planners.kkt import support_rectangles
 FloatArray = NDArray[np.float64]
 
 #: Slack (mm) when testing a candidate against the half-planes: absorbs rounding only.
-_TOL = 1e-9
+REGION_TOL = 1e-9
 _PAIRS = {h: np.array(list(combinations(range(h), 2)), dtype=np.int64) for h in (7,)}
 
 
@@ -101,7 +101,7 @@ def project_onto_region(
         cx = np.concatenate([np.full((n_c, 1), d[0]), sx, px], axis=1)  # (C, K)
         cy = np.concatenate([np.full((n_c, 1), d[1]), sy, py], axis=1)
         viol = cx[:, :, None] * nx[:, None, :] + cy[:, :, None] * ny[:, None, :]
-        feasible = np.all(viol <= offsets[:, None, :] + _TOL, axis=-1) & np.isfinite(cx)
+        feasible = np.all(viol <= offsets[:, None, :] + REGION_TOL, axis=-1) & np.isfinite(cx)
         dist = np.where(feasible, (cx - d[0]) ** 2 + (cy - d[1]) ** 2, np.inf)
     best = np.argmin(dist, axis=1)
     rows = np.arange(n_c)
@@ -147,4 +147,4 @@ def in_region(points: FloatArray, normals: FloatArray, offsets: FloatArray) -> N
     """
     nx, ny = normals[:, None, :, 0], normals[:, None, :, 1]
     proj = points[..., 0, None] * nx + points[..., 1, None] * ny
-    return np.all(proj <= offsets[:, None, :] + _TOL, axis=-1)
+    return np.all(proj <= offsets[:, None, :] + REGION_TOL, axis=-1)
