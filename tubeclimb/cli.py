@@ -5,9 +5,13 @@
 ``tubeclimb evaluate runs/md3qn/square_patch_0 [--episodes N] [--model best|final|last]``
 ``tubeclimb validate PLAN.json [--png P] [--gif G] [--frames DIR]``: replay a plan in PyBullet
 (exit 0 clean, 1 at the first violation, 2 for a malformed plan or a plate/robot mismatch)
-``tubeclimb plan --plate PLATE.yaml [--plugging MAP.csv] --path PATH [--policy RUN_DIR|greedy]
---out PLAN.json [--png P] [--gif G]``: a validated plan of a straight path (exit 1 with one line
-naming the leg when the path cannot be followed; nothing is written then)
+``tubeclimb plan --plate PLATE.yaml [--plugging MAP.csv] --path PATH (--policy RUN_DIR |
+--planner exact|greedy) [--fallback exact|none] [--leg-mm D] --out PLAN.json [--png P]
+[--gif G]``: a validated plan of an inspection path with its turns (exit 1 with one line naming
+the leg or corner when the path cannot be followed; nothing is written then)
+``tubeclimb paths --plate PLATE --policy RUN_DIR --out DIR [--count 20] [--seed 0]
+[--no-exact]``: random inspection paths planned by the learned policy (exact fallback) and the
+exact planner (:mod:`tubeclimb.experiments.paths`)
 ``tubeclimb tune --agent maskable_ppo --env square_patch --trials N --timesteps T
 [--study-dir DIR] [--seed S] [--write-doc docs/tuning.md]`` (:mod:`tubeclimb.experiments.tune`)
 ``tubeclimb evaluate --planner exact|greedy --env square_patch [--episodes N]``
@@ -92,16 +96,38 @@ def build_parser() -> argparse.ArgumentParser:
         help="also render the PyBullet replay to DIR/frame_NNNN.png",
     )
 
-    plan = commands.add_parser("plan", help="plan a straight inspection path; writes PLAN.json")
+    plan = commands.add_parser("plan", help="plan an inspection path (turns, legs, gait)")
     plan.add_argument("--plate", required=True, help="plate YAML or name (envs/plates/)")
     plan.add_argument("--plugging", help="plugging map CSV (row,column), replaces the plate's")
     plan.add_argument(
         "--path", required=True, help='waypoints: "x,y;x,y" (mm), "rc:row,col;row,col", or a file'
     )
-    plan.add_argument("--policy", help="trained run folder, or greedy (default: greedy)")
+    gait = plan.add_mutually_exclusive_group(required=True)
+    gait.add_argument("--policy", help="trained run folder: the learned gait policy walks the legs")
+    gait.add_argument("--planner", choices=["exact", "greedy"], help="a search planner instead")
+    plan.add_argument(
+        "--fallback",
+        choices=["exact", "none"],
+        default="exact",
+        help="with --policy: the exact planner takes over a leg the policy gives up (default)",
+    )
+    plan.add_argument(
+        "--leg-mm",
+        type=float,
+        help="longest leg, mm (default: the policy's longest training distance; 150 for search)",
+    )
     plan.add_argument("--out", required=True, type=Path, metavar="PLAN.json")
     plan.add_argument("--png", type=Path, help="also draw the plan on the plate (PNG)")
     plan.add_argument("--gif", type=Path, help="also write an animated top view (GIF)")
+    paths = commands.add_parser(
+        "paths", help="random inspection paths on a sheet: policy (+fallback) against exact"
+    )
+    paths.add_argument("--plate", required=True, help="plate YAML or name (envs/plates/)")
+    paths.add_argument("--policy", required=True, type=Path, help="trained run folder")
+    paths.add_argument("--out", required=True, type=Path, help="results folder (a rerun continues)")
+    paths.add_argument("--count", type=int, default=20, help="number of paths (20)")
+    paths.add_argument("--seed", type=int, default=0, help="seed of the drawn paths (0)")
+    paths.add_argument("--no-exact", action="store_true", help="skip the exact planner alone")
     tune = commands.add_parser("tune", help="resumable hyperparameter search (Optuna TPE)")
     tune.add_argument("--agent", required=True, help="agents/<name>.yaml with a search space")
     tune.add_argument("--env", default=DEFAULTS["env"], help="task (default: square_patch)")
@@ -165,6 +191,8 @@ def main(argv: list[str] | None = None) -> int:
             return _ablate(args)
         if args.command == "report":
             return _report(args)
+        if args.command == "paths":
+            return _paths(args)
         return _evaluate(args)
     except ConfigError as exc:
         print(f"tubeclimb: error: {_one_line(str(exc))}", file=sys.stderr)
@@ -264,6 +292,9 @@ def _plan(args: argparse.Namespace) -> int:
         args.out,
         plugging=args.plugging,
         policy=args.policy,
+        planner=args.planner,
+        fallback=args.fallback == "exact",
+        leg_mm=args.leg_mm,
         png=args.png,
         gif=args.gif,
     )
@@ -332,6 +363,19 @@ def _report(args: argparse.Namespace) -> int:
     if args.reps < 100:
         raise ConfigError(f"--reps {args.reps}: at least 100 bootstrap resamples")
     main_report(args.study_dir, args.markdown, args.reps)
+    return 0
+
+
+def _paths(args: argparse.Namespace) -> int:
+    import torch as th
+
+    from tubeclimb.experiments.paths import run_paths
+
+    th.set_num_threads(1)
+    if args.count < 1:
+        raise ConfigError(f"--count {args.count}: at least 1 path")
+    run_paths(args.plate, args.policy, args.out, args.count, args.seed, not args.no_exact)
+    print((args.out / "summary.md").read_text(encoding="utf-8"), end="")
     return 0
 
 

@@ -1,4 +1,4 @@
-"""``tubeclimb plan`` on straight paths: planned, written, validated; refusals in one line."""
+"""``tubeclimb plan``: paths planned, written, validated; the split rule; refusals in one line."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 from tubeclimb.cli import main
 from tubeclimb.config.base import ConfigError
 from tubeclimb.mission.io import load_plan
-from tubeclimb.mission.path import check_straight, parse_path, split_legs
+from tubeclimb.mission.path import parse_path, segments, split_legs
 from tubeclimb.mission.validate import validate_plan
 from tubeclimb.plate.build import load_plate
 
@@ -35,28 +35,25 @@ def test_straight_path_planned_and_validated(
 ) -> None:
     out = tmp_path / "plan.json"
     code = main(
-        ["plan", "--plate", str(plate_file), "--path", "250,260;400,260", "--out", str(out)]
+        [
+            "plan",
+            "--plate",
+            str(plate_file),
+            "--path",
+            "250,260;400,260",
+            "--planner",
+            "exact",
+            "--out",
+            str(out),
+        ]
     )
     assert code == 0, capsys.readouterr().err
     plan = load_plan(out)
     assert validate_plan(plan).ok
     end = plan.events[-1].keyframe.pose
-    # The gait env's success tolerance (tiny task rules): within 10 mm of the path's end.
+    # The gait env's success tolerance (default rules): within 10 mm of the path's end.
     assert np.hypot(end.x - 400.0, end.y - 260.0) <= 10.0 + 1e-9
     assert plan.summary.foot_moves >= 4 and plan.summary.turns == 0
-
-
-def test_turn_is_refused_in_one_line(
-    plate_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture
-) -> None:
-    out = tmp_path / "plan.json"
-    code = main(
-        ["plan", "--plate", str(plate_file), "--path", "250,260;350,260;350,330", "--out", str(out)]
-    )
-    assert code == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "turns not supported yet" in err and "+90.0 deg" in err
-    assert not out.exists()
 
 
 def test_unfollowable_path_writes_nothing(
@@ -64,10 +61,11 @@ def test_unfollowable_path_writes_nothing(
 ) -> None:
     out = tmp_path / "plan.json"
     # The robot's feet span 400 mm: it cannot stand with its base 30 mm from the plate's edge.
-    code = main(["plan", "--plate", str(plate_file), "--path", "30,260;200,260", "--out", str(out)])
+    args = ["--path", "30,260;200,260", "--planner", "greedy", "--out", str(out)]
+    code = main(["plan", "--plate", str(plate_file), *args])
     assert code == 1
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "leg 1" in err and "(30.0, 260.0)" in err
+    assert err.count("\n") == 1 and "waypoint 1" in err and "(30.0, 260.0)" in err
     assert not out.exists()
 
 
@@ -98,7 +96,25 @@ def test_malformed_path_file(plate_file: Path, tmp_path: Path, text: str, messag
 
 
 def test_split_rule() -> None:
-    ends = split_legs(np.array([[0.0, 0.0], [250.0, 0.0]]), 85.0)
+    ends = split_legs(np.array([0.0, 0.0]), np.array([250.0, 0.0]), 85.0)
     assert len(ends) == 3  # ceil(250 / 85)
     assert np.allclose(np.diff(np.vstack([[0.0, 0.0], ends])[:, 0]), 250.0 / 3)
-    check_straight(np.array([[0.0, 0.0], [100.0, 0.0], [300.0, 0.0]]))  # collinear: no turn
+    assert len(split_legs(np.zeros(2), np.array([0.0, 85.0]), 85.0)) == 1  # exactly one leg
+
+
+def test_segments_merge_collinear_waypoints_and_keep_numbering() -> None:
+    points = np.array([[0.0, 0.0], [100.0, 0.0], [300.0, 0.0], [300.0, 50.0], [200.0, 50.0]])
+    segs = segments(points)
+    assert [s.waypoint for s in segs] == [1, 3, 4]  # waypoint 2 is on a straight line
+    assert [round(np.degrees(s.heading)) for s in segs] == [0, 90, 180]
+    assert [s.length for s in segs] == pytest.approx([300.0, 50.0, 100.0])
+
+
+def test_plan_needs_one_gait_planner(plate_file: Path, tmp_path: Path, capsys) -> None:
+    out = tmp_path / "plan.json"
+    with pytest.raises(SystemExit) as info:  # argparse's exit, with the parser's one line
+        main(["plan", "--plate", str(plate_file), "--path", "250,260;400,260", "--out", str(out)])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--policy" in err and "--planner" in err
+    assert not out.exists()

@@ -33,12 +33,17 @@ IntArray = NDArray[np.int64]
 
 @dataclass(frozen=True)
 class EpisodeSpec:
-    """Everything that fixes an episode: start base (mm), feet holes (ij), goal (mm), plugging."""
+    """Everything that fixes an episode: start base (mm), feet holes (ij), goal (mm), plugging.
+
+    ``swing``: the leg that swings first (0 = lf, as every drawn episode starts); a path's next
+    leg continues the swing cycle where the previous one stopped.
+    """
 
     start_base: FloatArray
     feet_ij: IntArray
     goal: FloatArray
     plugging_seed: int | None = None
+    swing: int = 0
 
     def as_dict(self) -> dict[str, Any]:
         """Plain values for ``info`` and result files."""
@@ -47,6 +52,9 @@ class EpisodeSpec:
             "feet_ij": [[int(v) for v in row] for row in self.feet_ij],
             "goal": [float(v) for v in self.goal],
             "plugging_seed": self.plugging_seed,
+            # Only when set, so that the records (and cache keys) of drawn episodes stay as
+            # they were.
+            **({"swing": int(self.swing)} if self.swing else {}),
         }
 
     def same_as(self, other: EpisodeSpec) -> bool:
@@ -56,6 +64,7 @@ class EpisodeSpec:
             and np.array_equal(self.feet_ij, other.feet_ij)
             and np.array_equal(self.goal, other.goal)
             and self.plugging_seed == other.plugging_seed
+            and self.swing == other.swing
         )
 
 

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from tubeclimb.atomic import temp_sibling
 from tubeclimb.config.base import runs_dir
 from tubeclimb.geometry import segment_segment_distance, to_base
 from tubeclimb.robot.kinematics import fk_arrays, ik_arrays
@@ -132,7 +133,7 @@ class TableFeasibility:
         else:
             self.origins, self.certain, self.extent = build_leg_tables(robot, checker, cell)
             path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_suffix(".tmp.npz")
+            tmp = temp_sibling(path)
             np.savez_compressed(tmp, origins=self.origins, certain=self.certain, extent=self.extent)
             tmp.replace(path)
         self.size = self.certain.shape[1]

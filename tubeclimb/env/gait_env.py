@@ -245,7 +245,7 @@ class TubeClimbEnv(gym.Env[NDArray[np.float32], np.int64]):
         line = self._goal - self._start
         norm = float(np.hypot(*line))
         self._line_dir = line / norm if norm > 0 else np.array([np.cos(self.yaw), np.sin(self.yaw)])
-        self._swing = 0
+        self._swing = int(spec.swing)
         self._steps = 0
         self._done = False
         self._trace = [self._base.copy()]

@@ -104,8 +104,8 @@ class SearchModel:
 
     # ------------------------------------------------------------------ transitions
     def start(self) -> Stance:
-        """The case's start stance (swing leg 0, as ``reset`` sets it)."""
-        return _stance(self.spec.start_base, self.spec.feet_ij, 0)
+        """The case's start stance (its first swing leg, as ``reset`` sets it)."""
+        return _stance(self.spec.start_base, self.spec.feet_ij, int(self.spec.swing))
 
     def distance(self, stance: Stance) -> float:
         """Base-to-goal distance (mm)."""

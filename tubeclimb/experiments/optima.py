@@ -21,6 +21,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from tubeclimb.atomic import temp_sibling
 from tubeclimb.config.base import runs_dir
 from tubeclimb.env.episodes import EpisodeSpec
 from tubeclimb.env.gait_env import TubeClimbEnv
@@ -79,7 +80,7 @@ def exact_optima(
         out.append(entry)
     if changed:
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(".tmp")
+        tmp = temp_sibling(path)
         tmp.write_text(json.dumps(cache, indent=1, sort_keys=True), encoding="utf-8")
         tmp.replace(path)
     return out

@@ -39,6 +39,7 @@ from tubeclimb.mission.schema import (
     Point,
     Pose,
     RobotRef,
+    Route,
     Settings,
     Summary,
 )
@@ -57,12 +58,16 @@ class Stance:
 
     ``trajectory`` (K, 2), optional: the base samples from the previous stance's base to this
     one (as the gait environment reports them); without it the builder samples a straight line.
+    ``yaws`` (K,), optional: the yaws of a rotation in place from the previous stance to this
+    one, both ends included (the poses a turning planner checked); without it the builder
+    interpolates at the settings' yaw step.
     """
 
     base: FloatArray
     yaw: float
     feet_ij: NDArray[np.int64]
     trajectory: FloatArray | None = None
+    yaws: FloatArray | None = None
 
 
 def stance_joints(robot: Robot, base: FloatArray, yaw: float, feet_xy: FloatArray) -> FloatArray:
@@ -132,6 +137,8 @@ class PlanBuilder:
                 math.ceil(float(np.hypot(*(b - a))) / self.settings.max_base_step_mm - 1e-9),
             )
             t = np.linspace(0.0, 1.0, n + 1)
+            if cur.yaws is not None:  # the checked poses of a turn in place
+                t = (np.asarray(cur.yaws, dtype=np.float64) - prev.yaw) / angle
             poses = [
                 Pose(
                     x=float(a[0] + s * (b[0] - a[0])),
@@ -140,6 +147,7 @@ class PlanBuilder:
                 )
                 for s in t
             ]
+            poses[0], poses[-1] = start, end
             return BaseRotation(
                 kind="base_rotation",
                 angle=angle,
@@ -210,8 +218,9 @@ class PlanBuilder:
             duration_s=duration,
         )
 
-    def build(self, stances: Sequence[Stance]) -> Plan:
-        """The plan of the motion through ``stances`` (at least one)."""
+    def build(self, stances: Sequence[Stance], route: Route | None = None) -> Plan:
+        """The plan of the motion through ``stances`` (at least one); ``route`` says how a
+        whole-path planner made it."""
         if not stances:
             raise ValueError("a plan needs at least one stance")
         first = stances[0]
@@ -225,6 +234,7 @@ class PlanBuilder:
             start=start,
             events=events,
             summary=self.summary(start, events),
+            route=route,
         )
 
 

@@ -58,22 +58,50 @@ def plan_command(
     out: Path,
     plugging: str | None = None,
     policy: str | None = None,
+    planner: str | None = None,
+    fallback: bool = True,
+    leg_mm: float | None = None,
     png: Path | None = None,
     gif: Path | None = None,
 ) -> int:
-    """Plan a straight path and write it; 0 written, 1 the path cannot be followed."""
+    """Plan a path and write it; 0 written, 1 the path cannot be followed."""
+    from tubeclimb.config.base import ConfigError
+    from tubeclimb.mission.gait import SEARCH_PLANNERS, SearchGait
     from tubeclimb.mission.io import save_plan
-    from tubeclimb.mission.policy import resolve_policy
-    from tubeclimb.mission.straight import PlanFailed, plan_straight
+    from tubeclimb.mission.route import Gait, PlanFailed, plan_route
 
-    act, task = resolve_policy(policy)
+    if (policy is None) == (planner is None):
+        raise ConfigError(
+            "tubeclimb plan: give one gait planner: --policy RUN_DIR (a trained run folder) "
+            f"or --planner {'|'.join(SEARCH_PLANNERS)}"
+        )
+    if planner is not None and planner not in SEARCH_PLANNERS:
+        raise ConfigError(f"--planner {planner}: must be one of {', '.join(SEARCH_PLANNERS)}")
+    if policy is not None:
+        from tubeclimb.mission.policy import load_run_policy
+
+        act, task = load_run_policy(Path(policy))
+        gait = Gait(SearchGait("exact"), act, task, fallback)
+    else:
+        gait = Gait(SearchGait(str(planner)))
     try:
-        plan, legs = plan_straight(plate, path, act, task, plugging)
+        plan = plan_route(
+            plate, path, gait, plugging, leg_mm, progress=lambda line: print(line, flush=True)
+        )
     except PlanFailed as exc:
         print(f"tubeclimb: error: {exc}", file=sys.stderr)
         return 1
     save_plan(plan, out)
-    print(f"wrote {out}: {legs} legs, {len(plan.events)} events, validated in PyBullet")
+    route = plan.route
+    assert route is not None
+    taken = sum(leg.fallback_reason is not None for leg in route.legs)
+    seconds = sum(leg.seconds for leg in route.legs) + sum(t.seconds for t in route.turns)
+    print(
+        f"wrote {out}: {len(route.legs)} legs, {len(route.turns)} turns, {len(plan.events)} "
+        f"events, validated in PyBullet; planning {seconds:.1f} s"
+    )
+    if policy is not None:
+        print(f"fallback: the exact planner took over {taken} of {len(route.legs)} legs")
     print(format_summary(plan.summary))
     if png is not None or gif is not None:
         from tubeclimb.mission import draw

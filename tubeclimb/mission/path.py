@@ -8,16 +8,16 @@ A path is given as waypoints, either in the plate frame (mm) or as tube (row, co
 - ``--path FILE``: one pair per line, after an optional header ``x,y`` (mm, the default) or
   ``row,column``; blank lines and ``#`` comments are skipped.
 
-Split rule: a straight stretch of length L becomes ``ceil(L / d)`` legs of equal length, where
-``d`` is the longest start-to-goal distance of the task the gait policy was trained on, so that
-every leg is a distance the policy has seen (the scripted greedy policy, trained on nothing,
-walks a straight path as one leg: ``d`` infinite). Corners need the turning planner, which is not
-joined yet: a path that changes direction is refused ("turns not supported yet").
+Split rule (see :mod:`tubeclimb.mission.route`): the path is cut at its corners into straight
+segments; a segment of length L becomes ``ceil(L / d)`` legs of equal length, ``d`` the longest
+leg of the gait planner (for a learned policy, the longest start-to-goal distance of the task it
+was trained on, a distance it has seen).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -89,24 +89,44 @@ def parse_path(spec: str, plate: TubePlate) -> FloatArray:
     return points
 
 
-def check_straight(points: FloatArray) -> None:
-    """Refuse a polyline with a corner: turning is not joined to the planner yet."""
+@dataclass(frozen=True)
+class Segment:
+    """A straight stretch of the path between two corners (mm); ``waypoint`` (1-based) is the
+    waypoint it starts at, so that errors and the plan's route name the user's own numbering."""
+
+    waypoint: int
+    start: FloatArray
+    end: FloatArray
+
+    @property
+    def length(self) -> float:
+        """Length, mm."""
+        return float(np.hypot(*(self.end - self.start)))
+
+    @property
+    def heading(self) -> float:
+        """Direction of travel in the plate frame, rad."""
+        d = self.end - self.start
+        return float(math.atan2(d[1], d[0]))
+
+
+def segments(points: FloatArray) -> list[Segment]:
+    """The straight segments of a polyline; collinear waypoints (direction change at most
+    ``CORNER_TOL_RAD``) do not make a corner."""
     d = np.diff(points, axis=0)
     heading = np.arctan2(d[:, 1], d[:, 0])
+    starts = [0]
     for k in range(1, len(heading)):
-        turn = (heading[k] - heading[k - 1] + math.pi) % (2 * math.pi) - math.pi
-        if abs(turn) > CORNER_TOL_RAD:
-            x, y = points[k]
-            raise ConfigError(
-                f"turns not supported yet: the path turns by "
-                f"{math.degrees(turn):+.1f} deg at waypoint {k + 1} ({x:.1f}, "
-                f"{y:.1f}) mm"
-            )
+        if abs(math.remainder(float(heading[k] - heading[k - 1]), 2 * math.pi)) > CORNER_TOL_RAD:
+            starts.append(k)
+    ends = [*starts[1:], len(points) - 1]
+    return [Segment(a + 1, points[a], points[b]) for a, b in zip(starts, ends, strict=True)]
 
 
-def split_legs(points: FloatArray, max_leg_mm: float) -> FloatArray:
-    """Leg end points (L, 2) of a straight path: equal legs no longer than ``max_leg_mm``."""
-    start, end = points[0], points[-1]
+def split_legs(start: FloatArray, end: FloatArray, max_leg_mm: float) -> FloatArray:
+    """Leg end points (L, 2) of the straight stretch ``start`` to ``end``: ``ceil(length /
+    max_leg_mm)`` equal legs (one when ``max_leg_mm`` is infinite)."""
+    start, end = np.asarray(start, np.float64), np.asarray(end, np.float64)
     length = float(np.hypot(*(end - start)))
     n = 1 if math.isinf(max_leg_mm) else max(1, math.ceil(length / max_leg_mm - 1e-9))
     t = np.arange(1, n + 1, dtype=np.float64)[:, None] / n

@@ -3,7 +3,7 @@
 This is how a leg of a whole path becomes a plan today: the environment's own base motion
 planner moves the base after each foot move, and its reported base trajectory becomes the
 plan's translation samples. The policy is any callable of the environment (a trained agent's
-``predict`` wrapped, or :func:`greedy_policy`, a scripted baseline that needs no training).
+``predict`` wrapped, or a search plan replayed action by action, :mod:`tubeclimb.mission.gait`).
 """
 
 from __future__ import annotations
@@ -24,15 +24,6 @@ from tubeclimb.plate.build import build_plate
 
 #: A policy: the environment and its current observation to an action index.
 Policy = Callable[[Any, Any], int]
-
-
-def greedy_policy(env: Any, obs: Any = None) -> int:
-    """The landable action whose planned base target is nearest the goal (ties: lowest index)."""
-    table = env.landing_table
-    mask = np.asarray(table.action_mask(), dtype=bool)
-    dist = np.hypot(*(np.asarray(table.base_target, float) - env.state["goal"]).T)
-    dist = np.where(mask, dist, np.inf)
-    return int(np.argmin(dist))
 
 
 def play_episode(

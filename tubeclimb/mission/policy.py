@@ -1,4 +1,4 @@
-"""Gait policies for whole-path planning: a trained run folder, or the greedy script.
+"""The learned gait policy of whole-path planning: a trained run folder's best model.
 
 A run folder's model is loaded the way ``tubeclimb evaluate`` loads it (no unpickling, shapes
 checked against the task's environment), and acts deterministically with the action mask.
@@ -13,7 +13,7 @@ import numpy as np
 
 from tubeclimb.config.base import ConfigError
 from tubeclimb.config.task import TaskConfig
-from tubeclimb.mission.play import Policy, greedy_policy
+from tubeclimb.mission.play import Policy
 
 
 def load_run_policy(run_dir: Path) -> tuple[Policy, TaskConfig]:
@@ -48,10 +48,3 @@ def load_run_policy(run_dir: Path) -> tuple[Policy, TaskConfig]:
         return int(np.asarray(action).reshape(-1)[0])
 
     return act, task
-
-
-def resolve_policy(spec: str | None) -> tuple[Policy, TaskConfig | None]:
-    """``--policy``: a run folder, or ``greedy`` / None (the scripted policy, no task)."""
-    if spec is None or spec == "greedy":
-        return greedy_policy, None
-    return load_run_policy(Path(spec))

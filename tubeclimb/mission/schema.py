@@ -193,6 +193,44 @@ class Summary(StrictModel):
     )
 
 
+class RouteLeg(StrictModel):
+    """One straight leg of the inspection path, as the gait planner walked it."""
+
+    segment: int = Field(ge=1, description="the path segment (1 = first) the leg belongs to")
+    start: Point = Field(description="base centre where the leg started, mm")
+    goal: Point = Field(description="the leg's end on the path, mm")
+    gait: Literal["policy", "exact", "greedy"] = Field(
+        description="what planned the leg: the learned policy, or a search planner (exact A*, "
+        "greedy)"
+    )
+    fallback_reason: str | None = Field(
+        default=None,
+        description="why the learned policy gave the leg up (stuck, oscillation, max_steps), "
+        "when the exact planner took it over from the same stance",
+    )
+    foot_moves: int = Field(ge=0, description="foot swings of the leg")
+    seconds: float = Field(ge=0, description="planning time of the leg, s")
+
+
+class RouteTurn(StrictModel):
+    """A turn in place at a path corner (or before the first segment)."""
+
+    waypoint: int = Field(ge=1, description="the path waypoint (1 = first) the turn is made at")
+    from_yaw: float = Field(description="base yaw before the turn, rad")
+    to_yaw: float = Field(description="base yaw after the turn, rad (TOPSIS's choice)")
+    foot_moves: int = Field(ge=0, description="foot re-placements during the turn")
+    seconds: float = Field(ge=0, description="planning time of the corner (TOPSIS and turn), s")
+
+
+class Route(StrictModel):
+    """How a whole inspection path was planned: its waypoints, legs and turns."""
+
+    path: list[Point] = Field(min_length=2, description="the inspection path's waypoints, mm")
+    max_leg_mm: float = Field(gt=0, description="longest leg of the split rule, mm")
+    legs: list[RouteLeg] = Field(description="the legs in path order")
+    turns: list[RouteTurn] = Field(description="the turns in path order")
+
+
 class Plan(StrictModel):
     """A whole motion of the robot on one plate."""
 
@@ -203,6 +241,10 @@ class Plan(StrictModel):
     start: Keyframe = Field(description="the stance before the first event")
     events: list[Event] = Field(description="the motion, in order")
     summary: Summary
+    route: Route | None = Field(
+        default=None,
+        description="how ``tubeclimb plan`` made the plan (absent for hand-made plans)",
+    )
 
 
 def plan_json_schema() -> dict[str, Any]:

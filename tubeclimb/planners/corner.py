@@ -91,10 +91,17 @@ def corner_heading(
     feet_ij: NDArray[np.int64],
     heading: float,
     planner: BaseTurningPlanner | None = None,
+    max_misalignment: float = math.pi,
     **turn_options: Any,
 ) -> CornerDecision:
     """Choose the base yaw for a path segment of direction ``heading`` (rad) from the stance
-    (``base`` mm, ``yaw`` rad, ``feet_ij``), and plan the turn to it."""
+    (``base`` mm, ``yaw`` rad, ``feet_ij``), and plan the turn to it.
+
+    ``max_misalignment`` (rad): the largest angle between the base heading and the direction of
+    travel that the gait planner handles (a learned policy: the direction range of its training
+    task); candidates beyond it are infeasible and not even planned. When no candidate is that
+    well aligned, the best-aligned ones stay candidates.
+    """
     lat = world.plate.lattice
     planner = planner or BaseTurningPlanner(candidate_yaws=lattice_directions(lat.a1, lat.a2))
     base = np.asarray(base, dtype=np.float64)
@@ -102,8 +109,15 @@ def corner_heading(
     turns: dict[float, TurnPlan] = {}
 
     def evaluate(yaws: NDArray[np.float64]) -> TurningCriteria:
+        off = np.abs(wrap_angle(yaws - heading))
+        allowed = off <= max_misalignment + 1e-9
+        if not allowed.any():
+            allowed = off <= off.min() + 1e-9
         rows = []
-        for y in yaws.tolist():
+        for y, ok in zip(yaws.tolist(), allowed.tolist(), strict=True):
+            if not ok:
+                rows.append((False, 0.0, 0.0, 0.0))
+                continue
             if abs(float(wrap_angle(y - yaw))) < 1e-9:
                 rows.append(_criteria(world, base, feet_ij, yaw, heading, None))
                 continue

@@ -114,7 +114,7 @@ class TurnPlan:
 
     def poses(self) -> list[tuple[FloatArray, float, IntArray]]:
         """Every checked four-foot stance in order: (base mm, yaw rad, feet ij (4, 2))."""
-        feet = self._start_feet()
+        feet = self.start_feet()
         base = np.asarray(self.base, float)
         out: list[tuple[FloatArray, float, IntArray]] = []
         for e in self.events:
@@ -132,7 +132,7 @@ class TurnPlan:
 
     def swings(self) -> list[tuple[FloatArray, FootMove, IntArray]]:
         """Each foot move with the base (mm) it swings under and the feet ij before it."""
-        feet = self._start_feet()
+        feet = self.start_feet()
         base = np.asarray(self.base, float)
         out = []
         for e in self.events:
@@ -146,7 +146,7 @@ class TurnPlan:
                 base = e.base
         return out
 
-    def _start_feet(self) -> IntArray:
+    def start_feet(self) -> IntArray:
         feet = self.feet_ij.copy()
         for e in reversed(self.events):
             if isinstance(e, FootMove):
@@ -375,36 +375,42 @@ class TurnPlanner:
                 target_nominal = to_world(self.robot.nominal_feet[leg], swing_base, lead)
                 hip = to_world(self.robot.hips[leg], swing_base, yaw)
                 holes = self.plate.holes_within(hip, self.reach[leg], free_only=True)
+                holes = np.asarray(holes, dtype=np.int64).reshape(-1, 2)
+                holes = holes[[tuple(h) not in taken for h in holes.tolist()]]
+                if len(holes) == 0:
+                    continue
+                # Every candidate hole at once (nearest first, as holes_within orders them):
+                # the landing stance, then the poses ahead with the re-placed foot.
+                trials = np.repeat(feet_xy[None], len(holes), axis=0)
+                trials[:, leg] = self.lattice.to_xy(holes)
+                land = self.checker.check(
+                    np.broadcast_to(swing_base, (len(holes), 2)), np.full(len(holes), yaw), trials
+                )
+                good = np.flatnonzero(land.ok)
+                if len(good) == 0:
+                    continue
                 m = len(ahead)
-                bases = np.broadcast_to(swing_base, (m, 2))
-                for hole in np.asarray(holes, dtype=np.int64).reshape(-1, 2):
-                    if tuple(hole.tolist()) in taken:
+                bases = np.broadcast_to(swing_base, (len(good) * m, 2))
+                yaws = np.tile(ahead, len(good))
+                feet_ahead = np.repeat(trials[good], m, axis=0)
+                # The leg's own room ahead (with the slack), capped: beyond the cap, the hole
+                # nearest the natural foot position is the better one.
+                own_checker = self.soft if soft else self.checker
+                own = own_checker.legs_ok(bases, yaws, feet_ahead, (leg,)).reshape(len(good), m)
+                gain = self.checker.check(bases, yaws, feet_ahead).ok.reshape(len(good), m)
+                own_runs = np.minimum(_runs(own), 2 * self.lead)
+                gains = _runs(gain)
+                for n, h in enumerate(good.tolist()):
+                    if own_runs[n] == 0:
                         continue
-                    trial = feet_xy.copy()
-                    trial[leg] = self.lattice.to_xy(hole)
-                    ok, q, _ = self.stance_ok(swing_base, np.array([yaw]), trial)
-                    if not ok[0]:
-                        continue
-                    # The leg's own room ahead (with the slack), capped: beyond the cap, the
-                    # hole nearest the natural foot position is the better one.
-                    own = (
-                        self.soft.legs_ok(bases, ahead, trial, (leg,))
-                        if soft
-                        else self.checker.legs_ok(bases, ahead, trial, (leg,))
-                    )
-                    own_run = min(_run(own), 2 * self.lead)
-                    if own_run == 0:
-                        continue
-                    gain = _run(self.stance_ok(swing_base, ahead, trial)[0])
-                    dist = float(np.hypot(*(trial[leg] - target_nominal)))
-                    score = (float(own_run), float(gain > 0), -dist)
+                    dist = float(np.hypot(*(trials[h, leg] - target_nominal)))
+                    score = (float(own_runs[n]), float(gains[n] > 0), -dist)
                     if best is None or score > best[0]:
                         margin = support_margin(swing_base, np.delete(feet_xy, leg, axis=0))
-                        best = (
-                            score,
-                            shift,
-                            FootMove(leg, feet[leg].copy(), hole.copy(), yaw, margin, q[0]),
+                        move = FootMove(
+                            leg, feet[leg].copy(), holes[h].copy(), yaw, margin, land.q[h]
                         )
+                        best = (score, shift, move)
             if best is not None:
                 return best[1], best[2]
         return None
@@ -413,6 +419,11 @@ class TurnPlanner:
 def _run(ok: NDArray[np.bool_]) -> int:
     """Length of the leading run of True in ``ok``."""
     return int(np.argmin(ok)) if not ok.all() else len(ok)
+
+
+def _runs(ok: NDArray[np.bool_]) -> NDArray[np.int64]:
+    """:func:`_run` of each row of ``ok`` (N, M)."""
+    return np.where(ok.all(axis=1), ok.shape[1], np.argmin(ok, axis=1)).astype(np.int64)
 
 
 def _codes_text(codes: NDArray[np.int8]) -> str:

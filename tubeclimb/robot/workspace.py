@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 from scipy import ndimage
 
+from tubeclimb.atomic import temp_sibling
 from tubeclimb.config.base import runs_dir
 from tubeclimb.geometry import rot
 from tubeclimb.robot.legs import LEGS
@@ -268,7 +269,7 @@ def workspace_cache_path(key: str, cache_dir: Path | None = None) -> Path:
 
 def _save(ws: Workspace, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.npz")
+    tmp = temp_sibling(path)
     np.savez_compressed(
         tmp,
         offsets=ws.offsets,
@@ -336,7 +337,7 @@ def compute_or_load_workspace(
     if reach is None:
         reach = sample_reach(robot, spacing)
         reach_path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = reach_path.with_suffix(".tmp.npz")
+        tmp = temp_sibling(reach_path)
         np.savez_compressed(
             tmp, origin=reach.origin, spacing=np.float64(reach.spacing), mask=reach.mask
         )
