@@ -1,8 +1,8 @@
 """Shared plan fixtures: one clean motion played in the tiny task's environment.
 
 The clean motion is the greedy search planner (no training needed) walking 200 mm along +x
-on the CI plate, replayed through the environment; the broken plans of the tests are hand-made variations of its stances or of
-its JSON.
+on the CI plate, replayed through the environment; the broken plans of the tests are hand-made
+variations of its stances or of its JSON.
 """
 
 from __future__ import annotations

@@ -152,7 +152,7 @@ class RoutePlanner:
                         segment=seg.waypoint,
                         start=_point(last.base),
                         goal=_point(goal),
-                        gait=walk.gait,  # type: ignore[arg-type]
+                        gait=walk.gait,
                         fallback_reason=walk.fallback_reason,
                         foot_moves=walk.foot_moves,
                         seconds=walk.seconds,
@@ -190,7 +190,8 @@ class RoutePlanner:
         x, y = first.start
         raise PlanFailed(
             f"waypoint 1: no feasible stance around the path's start ({x:.1f}, {y:.1f}) mm "
-            f"(plugged or missing holes, or the plate edge); {surroundings(self.plate, first.start)}"
+            "(plugged or missing holes, or the plate edge); "
+            f"{surroundings(self.plate, first.start)}"
         )
 
     def corner(self, seg: Segment, here: Stance, turns: list[RouteTurn]) -> list[Stance]:
