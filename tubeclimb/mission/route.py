@@ -10,7 +10,9 @@ The hierarchy of the paper, joined:
    actually turn to (each turn planned in place, :mod:`tubeclimb.planners.turn_in_place`) and
    the current yaw (no turn: walk the segment sideways or backwards), and the chosen turn's
    stances join the plan: every rotation increment and every foot re-placement checked by the
-   same stance checker and support rule as a gait step.
+   same stance checker and support rule as a gait step. With a learned policy, only headings
+   within its training task's direction range of the segment are candidates (a policy trained
+   on goals ahead walks badly sideways); when none of them can be reached, every heading is.
 3. **Legs.** A segment of length L becomes ``ceil(L / d)`` equal legs (:mod:`~.path`): ``d``
    is the longest start-to-goal distance of the learned policy's training task (a distance it
    has seen), or the search planner's sub-leg length. Each leg is walked by
@@ -199,14 +201,13 @@ class RoutePlanner:
         from tubeclimb.planners.corner import corner_heading
 
         started = time.perf_counter()
-        decision = corner_heading(
-            self.env.task_world,
-            here.base,
-            here.yaw,
-            here.feet_ij,
-            seg.heading,
-            max_misalignment=self.max_misalignment,
-        )
+        world = self.env.task_world
+        args = (world, here.base, here.yaw, here.feet_ij, seg.heading)
+        decision = corner_heading(*args, max_misalignment=self.max_misalignment)
+        if not decision.ranking.ok and self.max_misalignment < math.pi:
+            # No heading the policy walks well can be reached: any heading, the leg walked
+            # sideways or backwards (by the fallback where the policy gives it up).
+            decision = corner_heading(*args)
         if not decision.ranking.ok:
             reasons = "; ".join(
                 f"{math.degrees(float(wrap_angle(y - here.yaw))):+.0f} deg: {t.reason}"
