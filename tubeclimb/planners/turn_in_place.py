@@ -274,8 +274,10 @@ class TurnPlanner:
             soft_run = _run(soft.ok & ok)
             if soft_run > 0 or (run > 0 and moves >= self.max_foot_moves):
                 run = soft_run or run
-            elif run > 0:
-                # A joint nears its limit: re-place a foot now if one helps, else go on.
+            elif run > 0 and not (events and isinstance(events[-1], FootMove)):
+                # A joint nears its limit: re-place a foot now if one helps, else go on. At
+                # most once per rotation: a re-placement that does not let the base turn on
+                # would otherwise be followed by another (a foot shuttling between two holes).
                 failing = [k for k in range(4) if soft.codes[0, k] != 0]
                 found = self._replace_foot(centre, here, path, i, feet, failing, soft=True)
                 if found is not None:
