@@ -12,6 +12,7 @@ poses the joints by analytic IK and renders with TinyRenderer (no GUI, no OpenGL
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -198,6 +199,10 @@ def save_png(image: NDArray[np.uint8], path: str | Path) -> Path:
     return out
 
 
+#: Half-size (mm) of the plate shown around the robot in a PyBullet view.
+PLATE_VIEW_RADIUS = 420.0
+
+
 class PyBulletView:
     """A PyBullet DIRECT scene of one plate and the robot, rendered with TinyRenderer.
 
@@ -219,9 +224,22 @@ class PyBulletView:
         """Disconnect the client."""
         self.sim.close()
 
-    def _show_plate(self, scene: Scene) -> None:
-        from tubeclimb.robot.urdf import MM
+    def show_plate_around(self, plate: Any, points: NDArray[np.float64]) -> None:
+        """Show the plate around every point of ``points`` (K, 2) mm, once, for a whole replay.
 
+        Removing plate bodies fails in PyBullet 3.2.7 once the robot has moved ("Remove body
+        failed", then the robot's joints are gone), so a view that follows a moving robot
+        shows, up front, everything any of its frames will see, and never removes it.
+        """
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        lo, hi = pts.min(axis=0) - PLATE_VIEW_RADIUS, pts.max(axis=0) + PLATE_VIEW_RADIUS
+        centre, half = (lo + hi) / 2.0, float(np.max(hi - lo)) / 2.0
+        self._add_plate(plate, centre, half * math.sqrt(2.0), half)
+        self._plate_key = "fixed"
+
+    def _show_plate(self, scene: Scene) -> None:
+        if self._plate_key == "fixed":
+            return
         p, cid = self.p, self.sim.cid
         centre = np.round(scene.base / scene.plate.lattice.pitch).astype(int)
         key = (id(scene.plate), int(centre[0]), int(centre[1]))
@@ -230,24 +248,33 @@ class PyBulletView:
         for body in self._plate_bodies:
             p.removeBody(body, physicsClientId=cid)
         self._plate_bodies = []
-        radius = 420.0
+        self._add_plate(scene.plate, scene.base, PLATE_VIEW_RADIUS, PLATE_VIEW_RADIUS)
+        self._plate_key = key
+
+    def _add_plate(
+        self, plate: Any, centre: NDArray[np.float64], radius: float, half: float
+    ) -> None:
+        """A slab of half-size ``half`` mm and the hole discs within ``radius`` of ``centre``."""
+        from tubeclimb.robot.urdf import MM
+
+        p, cid = self.p, self.sim.cid
         slab = p.createVisualShape(
             p.GEOM_BOX,
-            halfExtents=[radius * MM, radius * MM, 0.002],
+            halfExtents=[half * MM, half * MM, 0.002],
             rgbaColor=[0.72, 0.72, 0.75, 1],
             physicsClientId=cid,
         )
         self._plate_bodies.append(
             p.createMultiBody(
                 baseVisualShapeIndex=slab,
-                basePosition=[*(scene.base * MM), -0.0021],
+                basePosition=[*(np.asarray(centre) * MM), -0.0021],
                 physicsClientId=cid,
             )
         )
-        holes = scene.plate.holes_within(scene.base, radius)
-        xy = scene.plate.lattice.to_xy(holes)
-        plugged = scene.plate.is_plugged(holes)
-        r = scene.plate.hole_diameter / 2 * MM
+        holes = plate.holes_within(centre, radius)
+        xy = plate.lattice.to_xy(holes)
+        plugged = plate.is_plugged(holes)
+        r = plate.hole_diameter / 2 * MM
         for sel, colour in ((~plugged, [0.08, 0.08, 0.1, 1]), (plugged, [0.45, 0.3, 0.2, 1])):
             if not sel.any():
                 continue
@@ -262,7 +289,6 @@ class PyBulletView:
                     physicsClientId=cid,
                 )
                 self._plate_bodies.extend(got if isinstance(got, list | tuple) else [got])
-        self._plate_key = key
 
     def image(self, scene: Scene, width: int = 640, height: int = 480) -> NDArray[np.uint8]:
         """RGB (H, W, 3) of the scene seen from behind and above the robot."""

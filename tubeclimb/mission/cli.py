@@ -18,7 +18,7 @@ def format_summary(summary: Summary) -> str:
     """The plan's totals as one line (mm, rad, s)."""
     return (
         f"{summary.foot_moves} foot moves, base path {summary.distance_mm:.1f} mm, "
-        f"{summary.turns} turns ({summary.turned_rad:.3f} rad), estimated duration "
+        f"{summary.turns} base rotations ({summary.turned_rad:.3f} rad), estimated duration "
         f"{summary.duration_s:.1f} s"
     )
 

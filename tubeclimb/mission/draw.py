@@ -75,6 +75,16 @@ def _body(robot: Robot, base: FloatArray, yaw: float) -> FloatArray:
     return to_world(corners, base, yaw)
 
 
+def turn_marks(plan: Plan) -> list[tuple[float, float, float]]:
+    """(x mm, y mm, angle rad) of each turn: the whole-path planner's turns when the plan
+    records them (one per corner, however many rotation events it took), else each rotation."""
+    if plan.route is not None:
+        return [(t.at.x, t.at.y, t.to_yaw - t.from_yaw) for t in plan.route.turns]
+    return [
+        (ev.start.x, ev.start.y, ev.angle) for ev in plan.events if isinstance(ev, BaseRotation)
+    ]
+
+
 def save_plan_png(plan: Plan, path: str | Path, size_in: float = 8.0, dpi: int = 120) -> Path:
     """Draw ``plan`` on its plate to a PNG (axes and legend in mm)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -99,8 +109,8 @@ def save_plan_png(plan: Plan, path: str | Path, size_in: float = 8.0, dpi: int =
         ax,
         plate,
         title=(
-            f"{plate.name}: {s.foot_moves} foot moves, {s.distance_mm:.0f} mm, {s.turns} turns, "
-            f"~{s.duration_s:.0f} s"
+            f"{plate.name}: {s.foot_moves} foot moves, {s.distance_mm:.0f} mm, "
+            f"{len(turn_marks(plan))} turns, ~{s.duration_s:.0f} s"
         ),
     )
     x0, y0, x1, y1 = plate.bounds
@@ -136,25 +146,19 @@ def save_plan_png(plan: Plan, path: str | Path, size_in: float = 8.0, dpi: int =
     ax.plot(*path_xy.T, color="#ff7f0e", lw=2.0, zorder=6, label="base path")
     ax.plot(*path_xy[0], "s", color="k", ms=6, zorder=7, label="start")
     ax.plot(*path_xy[-1], "*", color="#e6b800", mec="k", ms=13, zorder=7, label="end")
-    turns = [ev for ev in plan.events if isinstance(ev, BaseRotation)]
-    for n, ev in enumerate(turns):
-        ax.plot(
-            ev.start.x,
-            ev.start.y,
-            "D",
-            color="#8e44ad",
-            ms=8,
-            zorder=8,
-            label="turn" if n == 0 else None,
-        )
+    for n, (x, y, angle) in enumerate(turn_marks(plan)):
+        ax.plot(x, y, "D", color="#8e44ad", ms=8, zorder=8, label="turn" if n == 0 else None)
         ax.annotate(
-            f"{np.degrees(ev.angle):+.0f} deg",
-            (ev.start.x, ev.start.y),
+            f"{np.degrees(angle):+.0f} deg",
+            (x, y),
             textcoords="offset points",
             xytext=(6, 6),
             fontsize=8,
             color="#8e44ad",
         )
+    if plan.route is not None:
+        waypoints = np.array([(p.x, p.y) for p in plan.route.path])
+        ax.plot(*waypoints.T, "k--", lw=1.0, marker="x", ms=6, zorder=6, label="inspection path")
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, framealpha=0.9)
     fig.tight_layout()
     out = Path(path)
@@ -225,14 +229,13 @@ def save_pybullet_frames(
     plate, robot = resolve_world(plan, "plan")
     out_dir = Path(folder)
     paths = []
-    for i, shot in enumerate(frames(plan, plate)):
-        # A fresh view per frame: PyBulletView re-creates its plate discs when the robot moves
-        # by a pitch, and removing the old batch of discs fails in PyBullet 3.2.7 ("Remove body
-        # failed", then the robot's joints are gone), so one view serves one stance only.
-        view = PyBulletView(robot)
-        try:
+    shots = frames(plan, plate)
+    view = PyBulletView(robot)
+    try:
+        view.show_plate_around(plate, np.array([shot.base for shot in shots]))
+        for i, shot in enumerate(shots):
             image = view.image(_scene(plate, robot, shot, np.zeros((0, 2))), width, height)
-        finally:
-            view.close()
-        paths.append(save_png(image, out_dir / f"frame_{i:04d}.png"))
+            paths.append(save_png(image, out_dir / f"frame_{i:04d}.png"))
+    finally:
+        view.close()
     return paths

@@ -225,6 +225,7 @@ class RoutePlanner:
         turns.append(
             RouteTurn(
                 waypoint=seg.waypoint,
+                at=_point(here.base),
                 from_yaw=here.yaw,
                 to_yaw=turn.yaw,
                 foot_moves=turn.foot_moves,

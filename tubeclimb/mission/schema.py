@@ -216,6 +216,7 @@ class RouteTurn(StrictModel):
     """A turn in place at a path corner (or before the first segment)."""
 
     waypoint: int = Field(ge=1, description="the path waypoint (1 = first) the turn is made at")
+    at: Point = Field(description="base centre when the turn starts, mm")
     from_yaw: float = Field(description="base yaw before the turn, rad")
     to_yaw: float = Field(description="base yaw after the turn, rad (TOPSIS's choice)")
     foot_moves: int = Field(ge=0, description="foot re-placements during the turn")
