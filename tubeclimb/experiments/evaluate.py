@@ -70,11 +70,14 @@ def evaluate_run(
     env: str | None = None,
     save: bool = True,
     optimality: bool = True,
+    node_budget: int | None = None,
+    time_budget: float | None = None,
 ) -> Evaluation:
     """Play ``episodes`` fixed cases (default: all of them) with the run's ``which`` model.
 
     ``optimality``: also compute (or read from the cache) each case's exact optimum and the
-    episodes' optimality gap (off: the gap columns are absent and the summary's gap is NaN).
+    episodes' optimality gap (off: the gap columns are absent and the summary's gap is NaN);
+    ``node_budget`` / ``time_budget`` bound each exact search (default: the search module's).
     """
     th.set_num_threads(1)
     run = RunDir.open(Path(run_dir))
@@ -86,8 +89,9 @@ def evaluate_run(
     model_file = _model_file(run, which)
     eval_env = make_eval_env(target)
     try:
+        budgets = _budgets(node_budget, time_budget)
         return _evaluate(
-            run, cfg, target, model_file, eval_env, episodes, which, env, save, optimality
+            run, cfg, target, model_file, eval_env, episodes, which, env, save, optimality, budgets
         )
     finally:
         eval_env.close()
@@ -104,6 +108,7 @@ def _evaluate(
     env: str | None,
     save: bool,
     optimality: bool = True,
+    budgets: tuple[int, float] | None = None,
 ) -> Evaluation:
     n_cases = eval_env.get_attr("n_cases")[0]
     count = episodes if episodes is not None else (n_cases or DEFAULT_EVAL_EPISODES)
@@ -138,7 +143,9 @@ def _evaluate(
     if n_cases and optimality:  # row i played fixed case i % n_cases (FixedEpisodes, one env)
         task_env = eval_env.envs[0].unwrapped  # type: ignore[attr-defined]  # a DummyVecEnv
         cases = task_env.evaluation_episodes()
-        add_gaps(rows, exact_optima(task_env, [cases[i % n_cases] for i in range(len(rows))]))
+        nodes, seconds = budgets or _budgets(None, None)
+        specs = [cases[i % n_cases] for i in range(len(rows))]
+        add_gaps(rows, exact_optima(task_env, specs, node_budget=nodes, time_budget=seconds))
     result = Evaluation(summarize(rows), rows, model_file, target.name)
     if save:
         stem = "evaluation" if env is None else f"evaluation_{target.name}"
@@ -147,6 +154,14 @@ def _evaluate(
             result.summary, rows, model_file, target.name, run.path / f"{stem}.json"
         )
     return result
+
+
+def _budgets(node_budget: int | None, time_budget: float | None) -> tuple[int, float]:
+    """The exact search's (nodes, seconds): the given ones, else the search module's."""
+    from tubeclimb.planners import search
+
+    nodes = search.NODE_BUDGET if node_budget is None else int(node_budget)
+    return nodes, search.TIME_BUDGET_S if time_budget is None else float(time_budget)
 
 
 def _model_file(run: RunDir, which: str) -> Path:
@@ -217,8 +232,7 @@ def evaluate_planner(
     if not 0 < count <= len(cases):
         raise ConfigError(f"--episodes {count}: {target.name} has {len(cases)} fixed cases")
     specs = cases[:count]
-    nodes = search.NODE_BUDGET if node_budget is None else int(node_budget)
-    seconds = search.TIME_BUDGET_S if time_budget is None else float(time_budget)
+    nodes, seconds = _budgets(node_budget, time_budget)
     budgets = {"node_budget": nodes, "time_budget": seconds}
     optima = exact_optima(env, specs, node_budget=nodes, time_budget=seconds)
     rows = []

@@ -11,6 +11,10 @@ import math
 from collections.abc import Iterable, Mapping
 from typing import Any
 
+#: The optimum status of a case whose exact search ran out of budget
+#: (``tubeclimb.planners.search.BUDGET``; not imported, so metrics stays free of the planners).
+BUDGET = "budget_exhausted"
+
 #: Metric name -> definition (shown by ``tubeclimb evaluate`` and in the saved tables).
 METRICS: dict[str, str] = {
     "success_rate": "share of episodes that reached the goal within the step limit",
@@ -22,6 +26,8 @@ METRICS: dict[str, str] = {
     "mean_deviation_mm": "mean distance of the base to the start-goal segment (mm)",
     "optimality_gap": "mean of steps / exact optimum - 1 over successful episodes whose case "
     "has a known optimum (NaN without any)",
+    "budget_exhausted_rate": "share of episodes whose case's exact search ran out of its budget "
+    "(no known optimum, so no gap; the exact planner fails such a case); NaN without searches",
 }
 
 
@@ -56,6 +62,9 @@ def summarize(episodes: Iterable[Mapping[str, Any]]) -> dict[str, float]:
         ),
         "optimality_gap": mean(
             [float(r["optimality_gap"]) for r in rows if r.get("optimality_gap") is not None]
+        ),
+        "budget_exhausted_rate": mean(
+            [float(r["optimum_status"] == BUDGET) for r in rows if "optimum_status" in r]
         ),
     }
 

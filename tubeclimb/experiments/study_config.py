@@ -42,6 +42,19 @@ class AgentEntry(StrictModel):
         return self
 
 
+class TaskEntry(StrictModel):
+    """A task variant: a task file with ``set`` overrides under a new name (e.g. other reward
+    weights). The study writes it into ``<study>/tasks/<name>.yaml``; it is checked like any
+    task file (:class:`tubeclimb.config.task.TaskConfig`), so a bad key fails before training."""
+
+    name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", description="Task name, folder name.")
+    task: str = Field(description="The task it varies: a name in envs/tasks/ or a task YAML.")
+    set: dict[str, Any] = Field(
+        default_factory=dict,
+        description="Task keys, dotted (reward.progress_weight: 2.0); a value replaces the key's.",
+    )
+
+
 class Budgets(StrictModel):
     """Training budgets (env steps): per agent entry, else per task, else the default."""
 
@@ -64,6 +77,15 @@ class HeldOutConfig(StrictModel):
     tasks: list[str] = Field(default_factory=list, description="Other tasks, e.g. sg_half.")
     seed: int = Field(90210, ge=0, description="Evaluation seed of the plugging tasks.")
     episodes: int | None = Field(None, gt=0, description="Cases per held-out task (None: all).")
+    node_budget: int | None = Field(
+        None,
+        gt=0,
+        description="Expanded nodes of each exact search of a held-out case (the exact "
+        "planner and every optimality gap; None: tubeclimb.planners.search.NODE_BUDGET).",
+    )
+    time_budget_s: float | None = Field(
+        None, gt=0, description="Seconds of each such search (None: search.TIME_BUDGET_S)."
+    )
 
     @model_validator(mode="after")
     def _fractions(self) -> HeldOutConfig:
@@ -79,7 +101,7 @@ class StudyConfig(StrictModel):
     name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$")
     description: str = ""
     agents: list[AgentEntry | str] = Field(min_length=1)
-    tasks: list[str] = Field(min_length=1)
+    tasks: list[TaskEntry | str] = Field(min_length=1)
     seeds: list[int] = Field(min_length=1)
     budgets: Budgets = Field(default_factory=Budgets)
     set: dict[str, Any] = Field(
@@ -87,6 +109,13 @@ class StudyConfig(StrictModel):
     )
     heldout: HeldOutConfig = Field(default_factory=HeldOutConfig)
     eval_episodes: int | None = Field(None, gt=0, description="Training-task cases (None: all).")
+    notes: list[str] = Field(
+        default_factory=list, description="Markdown lines the report prints under its header."
+    )
+
+    def task_names(self) -> list[str]:
+        """The study's task names (a variant's own name)."""
+        return [t if isinstance(t, str) else t.name for t in self.tasks]
 
     def entries(self) -> list[AgentEntry]:
         out = [AgentEntry(name=a) if isinstance(a, str) else a for a in self.agents]
@@ -137,18 +166,65 @@ def _check_names(study: StudyConfig, source: str) -> None:
             raise ConfigError(f"{source}: agents.{i} ({entry.name}): {exc}") from None
     for key, tasks in (("tasks", study.tasks), ("heldout.tasks", study.heldout.tasks)):
         for i, task in enumerate(tasks):
+            if isinstance(task, TaskEntry):
+                variant_data(task, f"{source}: {key}.{i} ({task.name})")
+                continue
             try:
                 resolve_env(task)
             except ConfigError as exc:
                 raise ConfigError(f"{source}: {key}.{i}: {exc}") from None
+    task_names = study.task_names()
+    for i, name in enumerate(task_names):
+        if task_names.count(name) > 1:
+            raise ConfigError(f"{source}: tasks.{i}: {name!r} given twice")
     for key in study.budgets.tasks:
-        if key not in study.tasks:
+        if key not in task_names:
             raise ConfigError(f"{source}: budgets.tasks.{key}: not one of the study's tasks")
     for key in study.budgets.agents:
         if key not in names:
             raise ConfigError(f"{source}: budgets.agents.{key}: not one of the study's agents")
     if len(set(study.seeds)) != len(study.seeds):
         raise ConfigError(f"{source}: seeds: a seed is given twice")
+
+
+def base_task_data(task: str) -> dict[str, Any]:
+    """The YAML mapping of ``task`` (a name or a path) with its plate and robot paths made
+    absolute, so that a copy written elsewhere loads from anywhere."""
+    from tubeclimb.config.base import resolve_path
+    from tubeclimb.experiments.envs import resolve_env
+
+    target = resolve_env(task)
+    if target.task_path is None:
+        raise ConfigError(f"{task}: a gymnasium id, not a task file (allowed: a TubeClimb task)")
+    data = load_yaml(target.task_path)
+    for key in ("plate", "robot"):
+        if isinstance(data.get(key), str):
+            data[key] = str(resolve_path(data[key], target.task_path.parent).resolve())
+    return data
+
+
+def variant_data(entry: TaskEntry, source: str) -> dict[str, Any]:
+    """The task YAML mapping of a variant: its base task with ``set`` applied, checked against
+    the task schema (one-line :class:`ConfigError` naming ``source`` and the key)."""
+    from tubeclimb.config.task import TaskConfig
+
+    try:
+        data = base_task_data(entry.task)
+    except ConfigError as exc:
+        raise ConfigError(f"{source}: task: {exc}") from None
+    for key, value in entry.set.items():
+        parts = key.split(".")
+        node = data
+        for depth, part in enumerate(parts[:-1]):
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                prefix = ".".join(parts[: depth + 1])
+                raise ConfigError(f"{source}: set.{key}: {prefix} is not a mapping of keys")
+        node[parts[-1]] = value
+    base = data.get("description", "")
+    data = {**data, "name": entry.name, "description": f"{base} (study variant: {entry.set})"}
+    validate(TaskConfig, data, f"{source} (with set)")
+    return data
 
 
 def set_overrides(*layers: dict[str, Any]) -> list[str]:
@@ -180,6 +256,15 @@ def planner_support(name: str) -> Callable[..., Any]:
     return evaluate.evaluate_planner
 
 
-def evaluate_planner(name: str, task: str, episodes: int | None) -> Any:
-    """A planner on ``task``'s fixed cases: the same :class:`Evaluation` as ``evaluate_run``."""
-    return planner_support(name)(name, task, episodes)
+def evaluate_planner(
+    name: str,
+    task: str,
+    episodes: int | None,
+    node_budget: int | None = None,
+    time_budget: float | None = None,
+) -> Any:
+    """A planner on ``task``'s fixed cases: the same :class:`Evaluation` as ``evaluate_run``;
+    the budgets bound each exact search (None: the search module's defaults)."""
+    return planner_support(name)(
+        name, task, episodes, node_budget=node_budget, time_budget=time_budget
+    )

@@ -75,7 +75,12 @@ def evaluate_all(spec: RunSpec, run_dir: Path) -> dict[str, Any]:
     for task in spec.heldout:
         try:
             result = evaluate_run(
-                run_dir, episodes=episodes_for(task, spec.heldout_episodes), which="final", env=task
+                run_dir,
+                episodes=episodes_for(task, spec.heldout_episodes),
+                which="final",
+                env=task,
+                node_budget=spec.heldout_node_budget,
+                time_budget=spec.heldout_time_budget,
             )
         except Exception as exc:  # e.g. another lattice's action count: recorded, not scored
             out[Path(task).stem] = {"error": f"{type(exc).__name__}: {' '.join(str(exc).split())}"}

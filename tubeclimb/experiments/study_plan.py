@@ -22,6 +22,7 @@ from tubeclimb.experiments.study_config import (
     planner_support,
     set_overrides,
     study_file,
+    variant_data,
 )
 from tubeclimb.experiments.study_heldout import derive_heldout_tasks
 
@@ -43,6 +44,9 @@ class RunSpec:
     heldout: list[str] = field(default_factory=list)
     heldout_episodes: int | None = None
     eval_episodes: int | None = None
+    #: Exact-search budget (nodes, seconds) of the held-out cases; None: the search defaults.
+    heldout_node_budget: int | None = None
+    heldout_time_budget: float | None = None
 
     @property
     def label(self) -> str:
@@ -79,7 +83,7 @@ def plan_study(path: str | Path, folder: Path | None = None) -> StudyPlan:
     out.mkdir(parents=True, exist_ok=True)
     _write_study_files(out, study)
     runs: list[RunSpec] = []
-    for task in study.tasks:
+    for name, task in zip(study.task_names(), _task_files(study, out / "tasks"), strict=True):
         target = resolve_env(task)
         derived = [str(p) for p in derive_heldout_tasks(task, study.heldout, out / "tasks")]
         derived += list(study.heldout.tasks)
@@ -102,7 +106,7 @@ def plan_study(path: str | Path, folder: Path | None = None) -> StudyPlan:
                         planner=entry.planner,
                         task=task,
                         seed=seed,
-                        timesteps=study.budgets.timesteps(entry.name, task),
+                        timesteps=study.budgets.timesteps(entry.name, name),
                         overrides=[] if entry.planner else set_overrides(study.set, entry.set),
                         run_dir=str(run_dir),
                         runs_root=str(root),
@@ -110,9 +114,33 @@ def plan_study(path: str | Path, folder: Path | None = None) -> StudyPlan:
                         heldout=derived,
                         heldout_episodes=study.heldout.episodes,
                         eval_episodes=study.eval_episodes,
+                        heldout_node_budget=study.heldout.node_budget,
+                        heldout_time_budget=study.heldout.time_budget_s,
                     )
                 )
     return StudyPlan(study, out, runs)
+
+
+def _task_files(study: StudyConfig, folder: Path) -> list[str]:
+    """Each study task as ``--env`` takes it: a name as given, a variant written into
+    ``folder`` as ``<name>.yaml`` (checked like any task file)."""
+    out = []
+    for i, task in enumerate(study.tasks):
+        if isinstance(task, str):
+            out.append(task)
+            continue
+        data = variant_data(task, f"tasks.{i} ({task.name})")
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / f"{task.name}.yaml"
+        path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+        from tubeclimb.experiments.envs import resolve_env
+
+        try:
+            resolve_env(str(path))  # the fit checks of any task file
+        except ConfigError as exc:
+            raise ConfigError(f"tasks.{i} ({task.name}): {exc}") from None
+        out.append(str(path))
+    return out
 
 
 def _write_study_files(out: Path, study: StudyConfig) -> None:

@@ -148,7 +148,14 @@ def _execute_planner(spec: RunSpec, run_dir: Path) -> str:
     for key, task, count in [("train_task", spec.task, spec.eval_episodes)] + [
         (Path(t).stem, t, episodes_for(t, spec.heldout_episodes)) for t in spec.heldout
     ]:
-        result = evaluate_planner(spec.planner, task, count)
+        # Held-out cases take the study's search budget (None: the defaults); so does every
+        # learned run's optimality gap on them (study_heldout.evaluate_all), one cache entry.
+        nodes, seconds = (
+            (None, None)
+            if key == "train_task"
+            else (spec.heldout_node_budget, spec.heldout_time_budget)
+        )
+        result = evaluate_planner(spec.planner, task, count, nodes, seconds)
         summary = {"env": result.env_name, "metrics": result.summary}
         evaluations[key if key == "train_task" else result.env_name] = summary
         stem = "evaluation" if key == "train_task" else f"evaluation_{result.env_name}"
