@@ -63,3 +63,14 @@ def test_table_lists_every_metric() -> None:
     text = format_table(summarize(EPISODES), "title")
     assert text.splitlines()[0] == "title"
     assert all(key in text for key in METRICS)
+
+
+def test_budget_exhausted_rate_counts_cases_without_a_known_optimum() -> None:
+    from tubeclimb.experiments.metrics import BUDGET
+    from tubeclimb.planners.search import BUDGET as SEARCH_BUDGET
+
+    assert BUDGET == SEARCH_BUDGET  # the metric reads the search's own status string
+    statuses = ["optimal", BUDGET, BUDGET, "unreachable"]
+    rows = [{**EPISODES[0], "optimum_status": s} for s in statuses]
+    assert summarize(rows)["budget_exhausted_rate"] == pytest.approx(0.5)
+    assert math.isnan(summarize(EPISODES)["budget_exhausted_rate"])  # no search: undefined

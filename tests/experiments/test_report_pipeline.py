@@ -78,3 +78,54 @@ def test_report_of_a_folder_without_runs_is_a_one_line_error(tmp_path: Path, cap
     assert main(["report", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and str(tmp_path) in err
+
+
+def test_paper_direction_per_setting_names_the_settings_that_reproduce_each_sign(
+    tmp_path: Path,
+) -> None:
+    # Two task variants: on tiny_a MD3QN beats D3QN the paper's three ways (score 3 vs 2, stride
+    # 60 vs 80 mm, stability 0.6 vs 0.5) in fewer moves (4 vs 5: -20 %); on tiny_b it loses
+    # all three (score 1 vs 2, stride 90 vs 80 mm, stability 0.4 vs 0.5).
+    runs = []
+    cases = {
+        "tiny_a": {"md3qn": (3.0, 60.0, 0.6, 4.0), "d3qn": (2.0, 80.0, 0.5, 5.0)},
+        "tiny_b": {"md3qn": (1.0, 90.0, 0.4, 5.0), "d3qn": (2.0, 80.0, 0.5, 5.0)},
+    }
+    for task, entries in cases.items():
+        for entry, (score, stride, stability, steps) in entries.items():
+            for seed in range(3):
+                runs.append(
+                    {
+                        "entry": entry,
+                        "agent": entry,
+                        "planner": "",
+                        "task": task,
+                        "seed": seed,
+                        "eval": "train",
+                        "success_rate": 1.0,
+                        "overall_score": score,
+                        "stride_length_mm": stride,
+                        "stability_rate": stability,
+                        "steps_to_goal": steps,
+                    }
+                )
+    data = tmp_path / "sweep" / "data"
+    write_csv(data / "runs.csv", runs)
+    tasks = [
+        {"name": "tiny_a", "task": "tiny", "set": {"reward.progress_weight": 2.0}},
+        {"name": "tiny_b", "task": "tiny", "set": {"reward.centroid_base_weight": 1.0}},
+    ]
+    study = {"study": {"name": "sweep", "tasks": tasks, "notes": ["See [other](other.md)."]}}
+    (data / "study.json").write_text(json.dumps(study))
+    page = tmp_path / "sweep.md"
+    assert main(["report", str(data), "--markdown", str(page), "--reps", "200"]) == 0
+    text = page.read_text()
+    assert "See [other](other.md)." in text.splitlines()[4]  # the study's note, under the header
+    assert "## Paper direction per setting" in text
+    row_a = next(line for line in text.splitlines() if line.startswith("| tiny_a | `tiny` with"))
+    assert "reward.progress_weight=2.0" in row_a and "3 of 3" in row_a
+    assert row_a.count("as the paper (95 % CI excludes 0)") == 3 and "| -20 % [-20, -20] |" in row_a
+    row_b = next(line for line in text.splitlines() if line.startswith("| tiny_b | `tiny` with"))
+    assert row_b.count("opposite (95 % CI excludes 0)") == 3 and "0 of 3" in row_b
+    assert "- MD3QN shorter strides than D3QN (point estimate): tiny_a\n" in text
+    assert "- all three of the paper's directions: tiny_a\n" in text

@@ -30,13 +30,16 @@ METRIC_LABELS: dict[str, str] = {
     "stride_length_mm": "stride length (mm)",
     "steps_to_goal": "steps to goal (foot moves)",
     "stability_rate": "stability rate",
-    "optimality_gap": "optimality gap (moves / optimum)",
+    "optimality_gap": "optimality gap (moves / optimum - 1)",
+    "budget_exhausted_rate": "exact search out of budget (share of cases)",
     "invalid_action_rate": "invalid-action rate",
     "train_seconds": "training wall time (s)",
     "steps_to_95": "steps to 95 % success (env steps)",
 }
 #: The metrics of the held-out columns (one column per held-out task and metric).
 HELDOUT_METRICS = ("success_rate", "overall_score")
+#: Held-out metrics summarised too, shown in their own table: the exact search's budget.
+HELDOUT_SEARCH_METRICS = ("budget_exhausted_rate", "optimality_gap")
 #: The metrics drawn as learning curves (from ``evaluations.npz``).
 CURVE_METRICS = ("success_rate", "overall_score", "stride_length_mm", "stability_rate")
 RUN_KEYS = ("entry", "agent", "planner", "task", "seed", "eval")

@@ -16,7 +16,12 @@ from typing import Any
 
 import numpy as np
 
-from tubeclimb.experiments.report_data import HELDOUT_METRICS, METRIC_LABELS, _ordered
+from tubeclimb.experiments.report_data import (
+    HELDOUT_METRICS,
+    HELDOUT_SEARCH_METRICS,
+    METRIC_LABELS,
+    _ordered,
+)
 
 #: The baseline and method of the paper's claim.
 PAPER_METHOD, PAPER_BASELINE = "md3qn", "d3qn"
@@ -137,7 +142,11 @@ def summarize_rows(runs: list[dict[str, Any]], reps: int) -> list[dict[str, Any]
                 ]
                 if not cell:
                     continue
-                metrics = METRIC_LABELS if name == "train" else HELDOUT_METRICS
+                metrics = (
+                    tuple(METRIC_LABELS)
+                    if name == "train"
+                    else HELDOUT_METRICS + HELDOUT_SEARCH_METRICS
+                )
                 for metric in metrics:
                     values = np.array([r.get(metric, math.nan) for r in cell], dtype=float)
                     if np.isnan(values).all() and metric not in ("steps_to_goal", "steps_to_95"):
@@ -157,7 +166,8 @@ def summarize_rows(runs: list[dict[str, Any]], reps: int) -> list[dict[str, Any]
 
 def paper_rows(runs: list[dict[str, Any]], reps: int) -> list[dict[str, Any]]:
     """MD3QN against D3QN per task the way the paper states it: score and stride change (%),
-    stability rates, each with its 95 % interval, and whether the signs match the paper's."""
+    stability rates, each with its 95 % interval, and whether the signs match the paper's;
+    also the changes (%) of the stability rate and of the steps to goal (the cost)."""
     train = [r for r in runs if r["eval"] == "train"]
     out = []
     for task in _ordered(r["task"] for r in train):
@@ -184,6 +194,12 @@ def paper_rows(runs: list[dict[str, Any]], reps: int) -> list[dict[str, Any]]:
             values(PAPER_BASELINE, "stride_length_mm"),
             reps,
         )
+        steps = relative_change(
+            values(PAPER_METHOD, "steps_to_goal"), values(PAPER_BASELINE, "steps_to_goal"), reps
+        )
+        stability = relative_change(
+            values(PAPER_METHOD, "stability_rate"), values(PAPER_BASELINE, "stability_rate"), reps
+        )
         stab_m = estimate(values(PAPER_METHOD, "stability_rate"), reps)
         stab_b = estimate(values(PAPER_BASELINE, "stability_rate"), reps)
         signs = {
@@ -196,6 +212,8 @@ def paper_rows(runs: list[dict[str, Any]], reps: int) -> list[dict[str, Any]]:
                 "task": task,
                 "score_pct": score,
                 "stride_pct": stride,
+                "steps_pct": steps,
+                "stability_pct": stability,
                 "stability_method": stab_m,
                 "stability_baseline": stab_b,
                 **signs,

@@ -175,7 +175,7 @@ def _check_names(study: StudyConfig, source: str) -> None:
                 raise ConfigError(f"{source}: {key}.{i}: {exc}") from None
     task_names = study.task_names()
     for i, name in enumerate(task_names):
-        if task_names.count(name) > 1:
+        if name in task_names[:i]:
             raise ConfigError(f"{source}: tasks.{i}: {name!r} given twice")
     for key in study.budgets.tasks:
         if key not in task_names:
@@ -222,7 +222,8 @@ def variant_data(entry: TaskEntry, source: str) -> dict[str, Any]:
                 raise ConfigError(f"{source}: set.{key}: {prefix} is not a mapping of keys")
         node[parts[-1]] = value
     base = data.get("description", "")
-    data = {**data, "name": entry.name, "description": f"{base} (study variant: {entry.set})"}
+    change = ", ".join(f"{k}={v}" for k, v in entry.set.items()) or "no change"
+    data = {**data, "name": entry.name, "description": f"{base} (study variant: {change})"}
     validate(TaskConfig, data, f"{source} (with set)")
     return data
 

@@ -50,7 +50,8 @@ class RunSpec:
 
     @property
     def label(self) -> str:
-        return f"{self.entry}/{self.task}_{self.seed}"
+        task = Path(self.task).stem if self.task.endswith((".yaml", ".yml")) else self.task
+        return f"{self.entry}/{task}_{self.seed}"
 
 
 @dataclass(frozen=True)
