@@ -129,3 +129,30 @@ def test_paper_direction_per_setting_names_the_settings_that_reproduce_each_sign
     assert row_b.count("opposite (95 % CI excludes 0)") == 3 and "0 of 3" in row_b
     assert "- MD3QN shorter strides than D3QN (point estimate): tiny_a\n" in text
     assert "- all three of the paper's directions: tiny_a\n" in text
+
+
+def test_planners_get_a_table_of_exhausted_search_budgets(tmp_path: Path) -> None:
+    from tubeclimb.experiments.report import read_csv
+
+    data = tmp_path / "results" / "data"
+    data.mkdir(parents=True)
+    _summary_files(data)
+    runs = read_csv(data / "runs.csv")
+    base = {"entry": "exact", "agent": "", "planner": "exact", "task": "tiny", "seed": 0}
+    runs.append({**base, "eval": "train", "success_rate": 1.0, "budget_exhausted_rate": 0.0})
+    # 2 of 5 held-out cases out of budget: each a failure of the exact planner
+    runs.append({**base, "eval": "plug10", "success_rate": 0.6, "budget_exhausted_rate": 0.4})
+    write_csv(data / "runs.csv", runs)
+    study = {"study": {"name": "t", "heldout": {"node_budget": 5000, "time_budget_s": 10.0}}}
+    (data / "study.json").write_text(json.dumps(study))
+    page = tmp_path / "results.md"
+    assert main(["report", str(data), "--markdown", str(page), "--reps", "200"]) == 0
+    text = page.read_text()
+    assert "exact search budget 5000 nodes / 10.0 s per case" in text
+    after = text.split("exact search budget 5000 nodes")[1].split("\n\n")[1].splitlines()
+    header, rows = after[0], after[2:]
+    assert header == (
+        "| agent | plug10 exact search out of budget (share of cases) "
+        "| plug10 optimality gap (moves / optimum - 1) |"
+    )
+    assert len(rows) == 1 and rows[0].startswith("| exact | 0.4 [0.4, 0.4] (IQM 0.4) | n/a |")

@@ -102,7 +102,9 @@ def collect(study_dir: Path) -> tuple[list[dict[str, Any]], list[dict[str, Any]]
         from tubeclimb.experiments.envs import resolve_env
 
         base["task"] = resolve_env(str(base["task"])).name
-        extra: dict[str, Any] = {"train_seconds": marker.get("train_seconds", math.nan)}
+        extra: dict[str, Any] = {}
+        if not marker.get("planner"):  # a planner trains nothing: no training time, not 0 s
+            extra["train_seconds"] = marker.get("train_seconds", math.nan)
         if (run_dir / "config.yml").is_file():
             config = load_yaml(run_dir / "config.yml")
             extra["timesteps"] = float(config["agent"]["total_timesteps"])
