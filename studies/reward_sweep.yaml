@@ -6,7 +6,7 @@
 # Run: tubeclimb ablate studies/reward_sweep.yaml --workers 2
 # Report: tubeclimb report runs/studies/reward_sweep --markdown docs/reward_sweep.md
 name: reward_sweep
-description: MD3QN against D3QN on tiny under 4 settings of the progress and stability (centroid) reward weights, 3 seeds, 3000 steps
+description: MD3QN against D3QN on tiny under 6 settings of the progress and stability (centroid) reward weights, 3 seeds, 3000 steps
 notes:
   - "Each task `tiny_p<progress>_c<centroid>` is `envs/tasks/tiny.yaml` with reward.progress_weight
     = <progress> and reward.centroid_base_weight = reward.centroid_line_weight = <centroid>
@@ -20,6 +20,10 @@ tasks:
   - {name: tiny_p1_c0.5, task: tiny, set: {reward.progress_weight: 1.0, reward.centroid_base_weight: 0.5, reward.centroid_line_weight: 0.5}}
   - {name: tiny_p0.5_c1, task: tiny, set: {reward.progress_weight: 0.5, reward.centroid_base_weight: 1.0, reward.centroid_line_weight: 1.0}}
   - {name: tiny_p2_c0.05, task: tiny, set: {reward.progress_weight: 2.0, reward.centroid_base_weight: 0.05, reward.centroid_line_weight: 0.05}}
+  # Added after the four above had run: with centroid weights 0.5 and 1, D3QN (no mask) ends
+  # every episode with an invalid action (return -1 beats walking's); 0.2 keeps walking better.
+  - {name: tiny_p1_c0.2, task: tiny, set: {reward.progress_weight: 1.0, reward.centroid_base_weight: 0.2, reward.centroid_line_weight: 0.2}}
+  - {name: tiny_p0.5_c0.2, task: tiny, set: {reward.progress_weight: 0.5, reward.centroid_base_weight: 0.2, reward.centroid_line_weight: 0.2}}
 seeds: [0, 1, 2]
 budgets:
   default: 3000
