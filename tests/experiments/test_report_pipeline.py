@@ -107,13 +107,15 @@ def test_paper_direction_per_setting_names_the_settings_that_reproduce_each_sign
                         "stride_length_mm": stride,
                         "stability_rate": stability,
                         "steps_to_goal": steps,
+                        "invalid_action_rate": 0.0,
                     }
                 )
     data = tmp_path / "sweep" / "data"
     write_csv(data / "runs.csv", runs)
+    # The study lists tiny_b first (the runs come a, b): the page keeps the study's order.
     tasks = [
-        {"name": "tiny_a", "task": "tiny", "set": {"reward.progress_weight": 2.0}},
         {"name": "tiny_b", "task": "tiny", "set": {"reward.centroid_base_weight": 1.0}},
+        {"name": "tiny_a", "task": "tiny", "set": {"reward.progress_weight": 2.0}},
     ]
     study = {"study": {"name": "sweep", "tasks": tasks, "notes": ["See [other](other.md)."]}}
     (data / "study.json").write_text(json.dumps(study))
@@ -123,7 +125,8 @@ def test_paper_direction_per_setting_names_the_settings_that_reproduce_each_sign
     assert "See [other](other.md)." in text.splitlines()[4]  # the study's note, under the header
     assert "## Paper direction per setting" in text
     row_a = next(line for line in text.splitlines() if line.startswith("| tiny_a | `tiny` with"))
-    assert "reward.progress_weight=2.0" in row_a and "3 of 3" in row_a
+    assert "reward.progress_weight=2.0" in row_a and "| 1 / 1 | 0 / 0 | 3 of 3 |" in row_a
+    assert text.index("| tiny_b | `tiny` with") < text.index("| tiny_a | `tiny` with")
     assert row_a.count("as the paper (95 % CI excludes 0)") == 3 and "| -20 % [-20, -20] |" in row_a
     row_b = next(line for line in text.splitlines() if line.startswith("| tiny_b | `tiny` with"))
     assert row_b.count("opposite (95 % CI excludes 0)") == 3 and "0 of 3" in row_b

@@ -29,6 +29,7 @@ import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from tubeclimb.experiments.report_data import (
     CURVE_METRICS,
@@ -102,6 +103,7 @@ def build_report(
     ``report.md`` and the figures under ``figures/`` beside the summary files.
     """
     runs, curves, study = load_summary(Path(source))
+    runs, curves = _in_study_order(runs, study), _in_study_order(curves, study)
     is_study = (Path(source) / "runs").is_dir()
     summary_dir = Path(source) / "summary" if is_study else Path(source)
     if is_study or markdown is not None:
@@ -124,6 +126,18 @@ def build_report(
     page.parent.mkdir(parents=True, exist_ok=True)
     page.write_text(_markdown(runs, rows, study, figures, page, reps), encoding="utf-8")
     return ReportFiles(summary_dir, page, figures)
+
+
+def _in_study_order(rows: list[dict[str, Any]], study: dict[str, Any]) -> list[dict[str, Any]]:
+    """Rows with their tasks in the study YAML's order (run folders are read sorted by path)."""
+    tasks = (study.get("study") or {}).get("tasks") or []
+    names = [t["name"] if isinstance(t, dict) else str(t) for t in tasks]
+
+    def rank(row: dict[str, Any]) -> int:
+        task = str(row.get("task"))
+        return names.index(task) if task in names else len(names)
+
+    return sorted(rows, key=rank)
 
 
 def main_report(

@@ -144,7 +144,7 @@ def _markdown(
             table,
         ) + [""]
         if len(paper) > 1 or _variants(cfg):
-            lines += _direction(paper, cfg)
+            lines += _direction(paper, cfg, index)
     lines += _runtime(runs, study)
     if figures:
         lines += ["## Figures", ""]
@@ -222,9 +222,18 @@ REWARD_FORMULA = (
 )
 
 
-def _direction(paper: list[dict[str, Any]], cfg: dict[str, Any]) -> list[str]:
+def _direction(
+    paper: list[dict[str, Any]],
+    cfg: dict[str, Any],
+    index: dict[tuple[Any, ...], dict[str, Any]],
+) -> list[str]:
     """Which task settings give which of the paper's three directions (generated, per task)."""
     from tubeclimb.experiments.metrics import METRICS
+    from tubeclimb.experiments.report_stats import PAPER_BASELINE, PAPER_METHOD
+
+    def mean(entry: str, task: str, metric: str) -> str:
+        row = index.get((entry, task, "train", metric))
+        return "n/a" if row is None or row["n"] == 0 else _fmt(row["mean"])
 
     def sign(value: tuple[float, float, float], want_positive: bool) -> str:
         point, low, high = value
@@ -244,7 +253,9 @@ def _direction(paper: list[dict[str, Any]], cfg: dict[str, Any]) -> list[str]:
         "l_cb / l_cl: the support-triangle centroid's distance to the base centre / to the "
         "start-goal line.",
         f"Stride length: {METRICS['stride_length_mm']}. Stability rate: "
-        f"{METRICS['stability_rate']}. Steps to goal: {METRICS['steps_to_goal']}.",
+        f"{METRICS['stability_rate']}. Steps to goal: {METRICS['steps_to_goal']}. "
+        "A sign is `n/a` when a group has no step to measure (e.g. every episode ended on an "
+        "invalid first action: invalid-action rate 1, no stride, no stability).",
         "",
     ]
     table = []
@@ -258,6 +269,10 @@ def _direction(paper: list[dict[str, Any]], cfg: dict[str, Any]) -> list[str]:
                 sign(p["stride_pct"], False),
                 sign(p["stability_pct"], True),
                 _change(p["steps_pct"]),
+                f"{mean(PAPER_METHOD, p['task'], 'success_rate')} / "
+                f"{mean(PAPER_BASELINE, p['task'], 'success_rate')}",
+                f"{mean(PAPER_METHOD, p['task'], 'invalid_action_rate')} / "
+                f"{mean(PAPER_BASELINE, p['task'], 'invalid_action_rate')}",
                 f"{agree} of 3",
             ]
         )
@@ -269,6 +284,8 @@ def _direction(paper: list[dict[str, Any]], cfg: dict[str, Any]) -> list[str]:
             "stride (paper: shorter)",
             "stability (paper: higher)",
             "steps to goal change",
+            "success rate MD3QN / D3QN",
+            "invalid-action rate MD3QN / D3QN",
             "paper's signs",
         ],
         table,

@@ -1,10 +1,12 @@
 """The study YAML (``studies/*.yaml``) of ``tubeclimb ablate``: its schema, loading and checks.
 
 :class:`StudyConfig` is the schema; :func:`load_study` reads and checks a file (agents, tasks
-and budget keys must exist, so that a typo fails now, not after hours of training). Planner
-entries (``{name: exact, planner: exact}``) are not agent YAML files: :func:`planner_support`
-says whether ``tubeclimb.experiments.evaluate`` can evaluate them yet. How a study runs:
-:mod:`tubeclimb.experiments.study`.
+and budget keys must exist, so that a typo fails now, not after hours of training). A task is a
+name or a variant (:class:`TaskEntry`: a task with dotted ``set`` keys such as
+``reward.progress_weight``), validated by the task schema like an agent's ``set`` by its own.
+Planner entries (``{name: exact, planner: exact}``) are not agent YAML files:
+:func:`planner_support` says whether ``tubeclimb.experiments.evaluate`` can evaluate them yet.
+How a study runs: :mod:`tubeclimb.experiments.study`.
 """
 
 from __future__ import annotations
