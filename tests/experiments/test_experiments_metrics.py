@@ -73,4 +73,7 @@ def test_budget_exhausted_rate_counts_cases_without_a_known_optimum() -> None:
     statuses = ["optimal", BUDGET, BUDGET, "unreachable"]
     rows = [{**EPISODES[0], "optimum_status": s} for s in statuses]
     assert summarize(rows)["budget_exhausted_rate"] == pytest.approx(0.5)
+    # An optimum known from a larger search, but not found within the planner's budget.
+    rows[0]["termination_reason"] = BUDGET
+    assert summarize(rows)["budget_exhausted_rate"] == pytest.approx(0.75)
     assert math.isnan(summarize(EPISODES)["budget_exhausted_rate"])  # no search: undefined

@@ -50,3 +50,16 @@ def test_cli_planner_table(runs, capsys) -> None:
     out = capsys.readouterr().out
     assert "planner greedy on tiny, 2 episodes" in out and "optimality_gap" in out
     assert main(["evaluate", "--planner", "exact"]) == 2  # --env is required
+
+
+def test_an_optimum_cached_by_a_larger_search_is_no_solution_under_a_smaller_budget(runs) -> None:
+    first = evaluate_planner("exact", "tiny", episodes=2)
+    assert first.summary["success_rate"] == 1.0
+    cache = json.loads(cache_file(TubeClimbEnv("tiny")).read_text())
+    assert all(e["expanded"] > 1 for e in cache.values())  # each search expanded several nodes
+    # The cached optima stay known (gaps of other methods), but a one-node exact search
+    # could not have found them: its cases are failed as budget_exhausted, never solved.
+    small = evaluate_planner("exact", "tiny", episodes=2, node_budget=1)
+    assert small.summary["success_rate"] == 0.0 and small.summary["budget_exhausted_rate"] == 1.0
+    assert [r["termination_reason"] for r in small.episodes] == ["budget_exhausted"] * 2
+    assert all(r["optimal_steps"] is not None for r in small.episodes)

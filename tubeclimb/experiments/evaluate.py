@@ -14,7 +14,8 @@ its case (:mod:`tubeclimb.experiments.optima`, cached under ``runs/cache/optima`
 :func:`evaluate_planner` scores the search planners (``exact``, ``greedy``) on the same cases
 with the same table: each plan is replayed through the environment, so its metrics are the
 env's own; a case whose exact search ran out of budget is a failed episode with termination
-reason ``budget_exhausted`` (no moves played, no gap). Its files go to
+reason ``budget_exhausted`` (no moves played, no gap), and so is a case whose cached optimum
+took a larger search than the budget asked for. Its files go to
 ``runs/planners/<name>/<task>/``.
 """
 
@@ -238,10 +239,16 @@ def evaluate_planner(
     rows = []
     for index, (spec, opt) in enumerate(zip(specs, optima, strict=True)):
         if name == "exact":
-            actions = opt["actions"] if opt["status"] == search.OPTIMAL else None
+            # An optimum cached by a search with a larger budget is not this search's result:
+            # over this budget's nodes or seconds, the case is budget_exhausted here too.
+            within = opt["expanded"] <= nodes and opt["seconds"] <= seconds
+            solved = opt["status"] == search.OPTIMAL and within
+            actions = opt["actions"] if solved else None
+            status = opt["status"] if solved or opt["status"] != search.OPTIMAL else search.BUDGET
         else:
             actions = list(search.greedy_plan(SearchModel(env, spec)).actions)
-        rows.append(_replay(env, index, actions, opt["status"]))
+            status = opt["status"]
+        rows.append(_replay(env, index, actions, status))
     add_gaps(rows, optima)
     where = runs_dir() / "planners" / name / target.name
     result = Evaluation(summarize(rows), rows, where, target.name)

@@ -27,7 +27,8 @@ METRICS: dict[str, str] = {
     "optimality_gap": "mean of steps / exact optimum - 1 over successful episodes whose case "
     "has a known optimum (NaN without any)",
     "budget_exhausted_rate": "share of episodes whose case's exact search ran out of its budget "
-    "(no known optimum, so no gap; the exact planner fails such a case); NaN without searches",
+    "(no known optimum, so no gap; the exact planner fails such a case, also one whose optimum "
+    "only a larger search found); NaN without searches",
 }
 
 
@@ -64,7 +65,11 @@ def summarize(episodes: Iterable[Mapping[str, Any]]) -> dict[str, float]:
             [float(r["optimality_gap"]) for r in rows if r.get("optimality_gap") is not None]
         ),
         "budget_exhausted_rate": mean(
-            [float(r["optimum_status"] == BUDGET) for r in rows if "optimum_status" in r]
+            [
+                float(BUDGET in (r["optimum_status"], r.get("termination_reason")))
+                for r in rows
+                if "optimum_status" in r
+            ]
         ),
     }
 
