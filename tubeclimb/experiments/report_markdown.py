@@ -159,6 +159,8 @@ def _markdown(
 
 
 def _change(value: tuple[float, float, float]) -> str:
+    if math.isnan(value[0]):
+        return "n/a"
     return f"{_fmt(value[0])} % [{_fmt(value[1])}, {_fmt(value[2])}]"
 
 
