@@ -16,7 +16,8 @@ shift checked by the stance checker), a short base translation validated like an
   environment's own model. The exact search grows quickly with distance (docs/plan.md gives
   times), so a search planner walks a leg as sub-legs of at most ``max_leg_mm`` (default
   :data:`SEARCH_LEG_MM`), each optimal for its own start and end; their sum bounds the leg's
-  optimum from above. A search plan is replayed through the environment, so a leg's stances and
+  optimum from above. A sub-leg whose search exhausts its node budget is halved; a split point
+  the search proves unreachable (the base cannot end within the tolerance there) is skipped. A search plan is replayed through the environment, so a leg's stances and
   base trajectories are always the environment's.
 """
 
@@ -49,6 +50,8 @@ SEARCH_NODE_BUDGET = 10_000
 MIN_SEARCH_LEG_MM = 40.0
 #: How :meth:`SearchGait.episode`'s outcome starts when the exact search ran out of budget.
 BUDGET_REASON = "exact search budget exhausted"
+#: How the outcome starts when the exact search proved the sub-leg's end unreachable.
+UNREACHABLE_REASON = "no plan within the task's max_steps"
 #: Gait planners by name (``tubeclimb plan --planner``).
 SEARCH_PLANNERS = ("exact", "greedy")
 
@@ -161,6 +164,11 @@ class LegWalker:
             ):
                 todo.insert(0, (joined[-1].base + sub) / 2.0)  # halve the sub-leg, try again
                 continue
+            if reason.startswith(UNREACHABLE_REASON) and len(todo) > 1:
+                # The base cannot end within the tolerance of this split point (the search
+                # proved it): aim for the next one instead. The leg's own end is never dropped.
+                todo.pop(0)
+                continue
             stances += joined[1:] + part[1:]
             if reason != "success":
                 raise PlanFailed(_stopped(where, stances[-1], sub, reason, self.env))
@@ -251,7 +259,7 @@ def _search_failure(result: Any) -> str:
             f"{result.seconds:.1f} s (at least {result.lower_bound} foot moves needed)"
         )
     if result.status == search.UNREACHABLE:
-        return "no plan within the task's max_steps (exact search: unreachable)"
+        return f"{UNREACHABLE_REASON} (exact search: unreachable)"
     return str(result.reason or result.status).replace("_", " ")
 
 
