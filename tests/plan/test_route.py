@@ -118,3 +118,22 @@ def test_exact_takes_over_a_leg_the_policy_gives_up(plate_file: Path) -> None:
         alone.plan(points)
     text = str(info.value)
     assert "\n" not in text and text.startswith("leg 1 of 1 (segment 1): stopped at (")
+
+
+def test_yaw_beyond_two_pi_makes_no_spurious_full_turn(
+    plate_file: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """After turns the same way the plan's yaw leaves [-2 pi, 2 pi] while the environment keeps
+    its own yaw 2 pi k away: the legs must follow the plan's yaw, not rotate by 2 pi."""
+    planner = RoutePlanner(plate_config(str(plate_file), None), Gait(SearchGait("exact")))
+    start = planner.start
+
+    def wound(first: Any) -> tuple:
+        base, yaw, feet = start(first)
+        return base, yaw + 2.0 * math.pi, feet  # the same heading, one full turn later
+
+    monkeypatch.setattr(planner, "start", wound)
+    plan = planner.plan(np.array([[330.0, 250.0], [330.0, 360.0]]))  # along +y: yaw pi / 2
+    assert plan.events and not any(isinstance(e, BaseRotation) for e in plan.events)
+    assert plan.events[-1].keyframe.pose.yaw == pytest.approx(2.5 * math.pi)
+    assert validate_plan(plan).ok

@@ -27,6 +27,7 @@ line naming the leg or corner, the position and the reason.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -147,7 +148,10 @@ class RoutePlanner:
                 where = f"leg {len(legs) + 1} of {n_legs} (segment {seg.waypoint})"
                 last = stances[-1]
                 walk = self.walker.walk(where, last.base, last.yaw, last.feet_ij, goal, swing)
-                stances += walk.stances[1:]
+                # A leg keeps its heading. After several turns the same way the plan's yaw has
+                # left [-2 pi, 2 pi], where the environment keeps its own, 2 pi k away: the plan
+                # keeps the continuous yaw (no spurious full turn between a turn and a leg).
+                stances += [dataclasses.replace(st, yaw=last.yaw) for st in walk.stances[1:]]
                 swing = walk.next_swing
                 legs.append(
                     RouteLeg(
