@@ -13,7 +13,7 @@ foot moves, turns, legs taken over, planning time (s, and s per metre of path). 
 deterministic, so the policy alone reaches the same stances up to the first leg it gives up:
 a path succeeds with the policy alone exactly when it succeeds with the fallback and no leg was
 taken over. Results go to ``OUT/paths.jsonl`` (one line per path and planner, appended as they
-finish, so a rerun continues) and ``OUT/summary.md``.
+finish, so a rerun continues) and ``OUT/summary.md`` (rewritten after every path).
 """
 
 from __future__ import annotations
@@ -187,6 +187,8 @@ def run_paths(
             record["wall_s"] = time.perf_counter() - started
             with file.open("a", encoding="utf-8") as fh:
                 fh.write(json.dumps(record) + "\n")
+            summary = summary_table(_read(file), plate, policy_dir)
+            (out / "summary.md").write_text(summary, encoding="utf-8")  # so far
             verdict = "ok" if record["success"] else "failed"
             progress(
                 f"path {case.index + 1}/{len(cases)} ({case.length:.0f} mm) {name}: {verdict} "
