@@ -17,6 +17,10 @@ FAST = {
 }
 
 
+#: A study agent entry: the exact search planner.
+EXACT = {"name": "exact", "planner": "exact"}
+
+
 def write_study(folder: Path, seeds: list[int], timesteps: int, **extra: Any) -> Path:
     """A one-agent (md3qn) study on ``tiny`` with two evaluation cases and no held-out tasks."""
     data = {

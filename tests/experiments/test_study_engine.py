@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from study_helpers import TrainSpy, write_study
+from study_helpers import EXACT, TrainSpy, write_study
 
 import tubeclimb.experiments.train as train_module
 from tubeclimb.config.base import ConfigError
@@ -126,10 +126,7 @@ def test_an_interrupted_run_stops_the_study(root: Path, tmp_path: Path) -> None:
 def test_a_planner_entry_is_evaluated_like_a_run(root: Path, tmp_path: Path, spy: TrainSpy) -> None:
     # The exact planner plays the fixed cases optimally: every case succeeds with a zero gap,
     # and nothing is trained.
-    study = write_study(tmp_path, seeds=[0], timesteps=60)
-    data = yaml.safe_load(study.read_text())
-    data["agents"] = [{"name": "exact", "planner": "exact"}]
-    study.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    study = write_study(tmp_path, seeds=[0], timesteps=60, agents=[EXACT])
     out = tmp_path / "study"
     result = run_study(study, out, progress=False)
     assert [o.status for o in result.outcomes] == ["done"], result.outcomes

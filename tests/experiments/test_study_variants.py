@@ -7,8 +7,7 @@ import json
 from pathlib import Path
 
 import pytest
-import yaml
-from study_helpers import write_study
+from study_helpers import EXACT, write_study
 
 from tubeclimb.config.base import ConfigError
 from tubeclimb.experiments.study import MARKER, load_study, plan_study, run_study
@@ -65,10 +64,8 @@ def test_the_heldout_search_budget_reaches_the_planner(root: Path, tmp_path: Pat
         seeds=[0],
         timesteps=60,
         heldout={"eval_seeds": [5], "episodes": 2, "node_budget": 1, "time_budget_s": 5.0},
+        agents=[EXACT],
     )
-    data = yaml.safe_load(study.read_text())
-    data["agents"] = [{"name": "exact", "planner": "exact"}]
-    study.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
     out = tmp_path / "study"
     result = run_study(study, out, progress=False)
     assert [o.status for o in result.outcomes] == ["done"], result.outcomes

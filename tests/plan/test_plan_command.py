@@ -6,12 +6,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from plan_helpers import plan_exact
 
 from tubeclimb.cli import main
 from tubeclimb.config.base import ConfigError
-from tubeclimb.mission.io import load_plan
 from tubeclimb.mission.path import parse_path, segments, split_legs
-from tubeclimb.mission.validate import validate_plan
 from tubeclimb.plate.build import load_plate
 
 PLATE = """\
@@ -34,22 +33,7 @@ def test_straight_path_planned_and_validated(
     plate_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture
 ) -> None:
     out = tmp_path / "plan.json"
-    code = main(
-        [
-            "plan",
-            "--plate",
-            str(plate_file),
-            "--path",
-            "250,260;400,260",
-            "--planner",
-            "exact",
-            "--out",
-            str(out),
-        ]
-    )
-    assert code == 0, capsys.readouterr().err
-    plan = load_plan(out)
-    assert validate_plan(plan).ok
+    plan = plan_exact(plate_file, "250,260;400,260", out, capsys)
     end = plan.events[-1].keyframe.pose
     # The gait env's success tolerance (default rules): within 10 mm of the path's end.
     assert np.hypot(end.x - 400.0, end.y - 260.0) <= 10.0 + 1e-9

@@ -12,12 +12,11 @@ from typing import Any
 
 import numpy as np
 import pytest
+from plan_helpers import plan_exact
 
-from tubeclimb.cli import main
 from tubeclimb.env import TubeClimbEnv
 from tubeclimb.mission.builder import Stance
 from tubeclimb.mission.gait import PlanFailed, SearchGait
-from tubeclimb.mission.io import load_plan
 from tubeclimb.mission.play import env_builder
 from tubeclimb.mission.route import Gait, RoutePlanner, plate_config, turn_stances
 from tubeclimb.mission.schema import BaseRotation, FootSwing
@@ -64,22 +63,7 @@ def test_two_turn_path_planned_and_validated(
 ) -> None:
     out = tmp_path / "plan.json"
     path = "250,260;370,260;370,380;250,380"  # +90 deg, then +90 deg again
-    code = main(
-        [
-            "plan",
-            "--plate",
-            str(plate_file),
-            "--path",
-            path,
-            "--planner",
-            "exact",
-            "--out",
-            str(out),
-        ]
-    )
-    assert code == 0, capsys.readouterr().err
-    plan = load_plan(out)
-    assert validate_plan(plan).ok
+    plan = plan_exact(plate_file, path, out, capsys)
     route = plan.route
     assert route is not None and len(route.path) == 4
     # Each segment's legs end where the path says, within the env's success tolerance (10 mm).
