@@ -9,6 +9,7 @@ import pytest
 from tubeclimb.env import Reason, TubeClimbEnv
 from tubeclimb.env.masks import StanceFeasibility, plan_landing_motions
 from tubeclimb.env.support import project_onto_region, snap_inside, support_halfplanes
+from tubeclimb.env.swing import swing_feet, swing_stances
 from tubeclimb.robot.pybullet_check import PyBulletStanceChecker
 
 
@@ -74,6 +75,12 @@ def _independent_reason(env: TubeClimbEnv, a: int, pybullet) -> bool:
     feet = _feet_after(env, a)
     if reason in (Reason.OUT_OF_WORKSPACE, Reason.LANDING_INFEASIBLE):
         return not pybullet.check(st["base"], env.yaw, feet).feasible
+    if reason == Reason.SWING_COLLIDES:  # a swing sample fails in PyBullet
+        held = env.lattice.to_xy(st["feet_ij"])
+        k = st["swing"]
+        pts = swing_feet(env.world.robot, k, st["base"], env.yaw, held[k], feet[k][None])
+        stances = swing_stances(held, k, pts)[0]
+        return not all(pybullet.check(st["base"], env.yaw, f).feasible for f in stances)
     nxt = (st["swing"] + 1) % 4
     support = np.delete(feet, nxt, axis=0)[None]
     oracle = env.oracle

@@ -17,7 +17,8 @@ Leg-leg collisions depend on two feet at once and are not tabulated. Pairs of le
 regions (over all tabulated-feasible cells, grown by the link clearance) cannot meet are
 skipped; for the others a stance whose two legs' x extents come within the clearance gets the
 exact capsule test. Keep-out zones are not translation invariant: the environment calls the
-analytic checker directly near them. Tables are cached under ``runs/cache/`` keyed by the robot
+analytic checker directly near them, and for the swing test (:meth:`TableFeasibility.swing`),
+which only a zone can fail. Tables are cached under ``runs/cache/`` keyed by the robot
 description, the checker margins, the cell size and :data:`TABLE_VERSION`.
 """
 
@@ -34,6 +35,7 @@ from numpy.typing import NDArray
 
 from tubeclimb.atomic import temp_sibling
 from tubeclimb.config.base import runs_dir
+from tubeclimb.env.swing import SWING_SAMPLES, swing_clear, swing_radius
 from tubeclimb.geometry import segment_segment_distance, to_base
 from tubeclimb.robot.kinematics import fk_arrays, ik_arrays
 
@@ -245,3 +247,19 @@ class TableFeasibility:
         u, m = points.shape[:2]
         ok = self.feasible(points.reshape(u * m, 2), np.repeat(feet, m, axis=0))
         return ok.reshape(u, m)
+
+    @property
+    def swing_radius(self) -> float:
+        """Base distance (mm) to every keep-out zone beyond which :meth:`swing` passes all."""
+        return swing_radius(self.robot, float(getattr(self.exact, "margin_mm", 0.0)))
+
+    def swing(
+        self, base: FloatArray, feet: FloatArray, leg: int, ends: FloatArray
+    ) -> NDArray[np.bool_]:
+        """(C,) bool: every sample inside the swings of ``leg`` from ``feet[leg]`` (feet (4, 2))
+        to ``ends`` (C, 2) passes the plate's checker with its keep-outs
+        (:func:`tubeclimb.env.swing.swing_clear`: nothing to do unless a zone is in reach).
+
+        Not table-driven: only a keep-out zone can make a swing fail, and near one the tables
+        do not decide anyway."""
+        return swing_clear(self.exact, self.robot, base, self.yaw, feet, leg, ends, SWING_SAMPLES)

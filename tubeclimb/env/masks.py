@@ -8,6 +8,10 @@ checked in this order (the first failing test is its :class:`Reason`):
 2. the hole exists, is not plugged, its centre is not in a keep-out zone;
 3. no foot is in it (the swing foot's own hole counts: a move must move);
 4. the landing stance (base unchanged) passes the stance checker;
+4b. the swing passes it too: the :data:`~tubeclimb.env.swing.SWING_SAMPLES` joint-space
+   samples strictly inside the swing, each as a whole stance with the other three feet held,
+   the samples the plan validator checks in PyBullet (:mod:`tubeclimb.env.swing`; reason
+   SWING_COLLIDES). Only a keep-out zone within the swing leg's reach can make it fail;
 5. the stable region (bounding rectangle of the next support feet, intersected with the next
    support triangle shrunk by the stability threshold and with a square around the centre of
    the four feet) is not empty (:mod:`.support`);
@@ -25,7 +29,9 @@ swing foot, the base relative to it (rounded to 1 nm) and the destination key. T
 the geometric verdict of every move that is possible relative to the feet, so it serves every
 plate; the plate's own tests (2) are applied on top at each step. Desired points are snapped to
 a lattice-commensurate grid (pitch / ``subdivisions``) so that relative states repeat. Near
-keep-out zones (not translation invariant) the memo is bypassed. With or without the memo the
+keep-out zones (not translation invariant) the memo is bypassed; that radius covers the swing
+test's, so the memo never holds a table that the swing test has changed (checked when the oracle
+is built). With or without the memo the
 tables are the same (up to float rounding of the stored relative targets, ~1e-13 mm).
 """
 
@@ -46,6 +52,7 @@ from tubeclimb.env.support import (
     snap_inside,
     support_halfplanes,
 )
+from tubeclimb.env.swing import SWING_SAMPLES, swing_clear, swing_radius
 from tubeclimb.planners.base_motion import BatchPlan
 from tubeclimb.protocols import CheckerLike, LatticeLike, PlannerLike, PlateLike
 
@@ -173,12 +180,29 @@ class StanceFeasibility:
 
     ``landing(base (2,), yaw, feet (S, 4, 2)) -> ok (S,)`` and
     ``legs_ok(points (U, M, 2), feet (U, 4, 2)) -> (U, M)``: the whole stance is feasible with
-    the base at each point. A faster backend with the same interface can replace it.
+    the base at each point; ``swing(base (2,), feet (4, 2), leg, ends (C, 2)) -> ok (C,)``:
+    every sample inside each swing feasible (:func:`tubeclimb.env.swing.swing_clear`). A
+    faster backend with the same interface can replace it. ``robot`` (for the swing's joint
+    angles) defaults to the checker's own.
     """
 
-    def __init__(self, checker: CheckerLike, yaw: float) -> None:
+    def __init__(self, checker: CheckerLike, yaw: float, robot: Any = None) -> None:
         self.checker = checker
         self.yaw = float(yaw)
+        self.robot = robot if robot is not None else getattr(checker, "robot", None)
+
+    @property
+    def swing_radius(self) -> float:
+        """Base distance (mm) to every keep-out zone beyond which :meth:`swing` passes all."""
+        return swing_radius(self.robot, float(getattr(self.checker, "margin_mm", 0.0)))
+
+    def swing(
+        self, base: FloatArray, feet: FloatArray, leg: int, ends: FloatArray
+    ) -> NDArray[np.bool_]:
+        """(C,) bool: the swings of ``leg`` from ``feet[leg]`` to ``ends`` (C, 2) are clear."""
+        if self.robot is None:
+            raise ValueError("the swing test needs the robot: pass robot= (or a StanceChecker)")
+        return swing_clear(self.checker, self.robot, base, self.yaw, feet, leg, ends, SWING_SAMPLES)
 
     def landing(self, base: FloatArray, feet: FloatArray) -> NDArray[np.bool_]:
         """Feasibility of S landing stances at one base position."""
@@ -265,6 +289,16 @@ class LandingOracle:
         self.memo: dict[tuple, tuple[NDArray[np.int8], IntArray, FloatArray]] = {}
         self.hits = 0
         self.misses = 0
+        ko = keepouts
+        has_zones = ko is not None and not getattr(ko, "empty", len(ko) == 0)
+        reach = float(getattr(feasibility, "swing_radius", 0.0))
+        if use_memo and has_zones and reach > self.keepout_radius:
+            # The memo holds plate-independent verdicts: it must never see a state whose
+            # swing test a zone can decide.
+            raise ValueError(
+                f"keepout_radius {self.keepout_radius:g} mm is below the swing test's reach "
+                f"{reach:g} mm: the memo would keep tables that depend on a keep-out zone"
+            )
 
     @property
     def n_actions(self) -> int:
@@ -448,6 +482,11 @@ class LandingOracle:
         land = self.feasibility.landing(base, feet_new)
         reasons[idx[~land]] = Reason.LANDING_INFEASIBLE
         idx, feet_new = idx[land], feet_new[land]
+        if len(idx) == 0:
+            return
+        clear = self.feasibility.swing(base, feet_xy, swing, feet_new[:, swing])
+        reasons[idx[~clear]] = Reason.SWING_COLLIDES
+        idx, feet_new = idx[clear], feet_new[clear]
         if len(idx) == 0:
             return
 

@@ -13,7 +13,10 @@ from enum import IntEnum
 class Reason(IntEnum):
     """Why a foot-point is not landable (first failing test); LANDABLE when it is.
 
-    The order is the order of the tests (see :mod:`tubeclimb.env.masks`).
+    The values up to NO_BASE_MOTION follow the order of the tests (see
+    :mod:`tubeclimb.env.masks`). A test added later gets the next free value wherever it runs,
+    so that a code never changes its meaning in stored metrics: SWING_COLLIDES runs right
+    after the landing stance (LANDING_INFEASIBLE), before the stable region.
     """
 
     LANDABLE = 0
@@ -25,3 +28,6 @@ class Reason(IntEnum):
     LANDING_INFEASIBLE = 6
     NO_STABLE_REGION = 7
     NO_BASE_MOTION = 8
+    #: the landing stance is fine, but a joint-space sample inside the swing is not
+    #: (:mod:`tubeclimb.env.swing`)
+    SWING_COLLIDES = 9

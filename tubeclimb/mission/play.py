@@ -17,6 +17,7 @@ import numpy as np
 from tubeclimb.config.base import load_model, resolve_path
 from tubeclimb.config.plate import PlateConfig
 from tubeclimb.config.task import robot_path
+from tubeclimb.env.swing import SWING_SAMPLES
 from tubeclimb.mission.builder import PlanBuilder, Stance
 from tubeclimb.mission.hashes import plugging_hash
 from tubeclimb.mission.schema import Plan, Settings
@@ -64,7 +65,7 @@ def env_settings(env: Any) -> Settings:
         stability_threshold_mm=float(task.stability_threshold_mm),
         max_base_step_mm=float(task.base_motion.trajectory_step_mm),
         max_yaw_step_rad=float(np.radians(5.0)),
-        swing_samples=3,
+        swing_samples=SWING_SAMPLES,  # the env's swing test checks the same samples
     )
 
 

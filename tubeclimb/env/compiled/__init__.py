@@ -16,7 +16,8 @@ Modules, in the order a landing is checked:
 - :mod:`.support`: the stable region, its projection and grid snap (:mod:`tubeclimb.env.support`),
   the stability margin (``triangle_margin``);
 - :mod:`.base_path`: the base motion of one landing (``BaseMotionPlanner.plan_batch``);
-- :mod:`.landing`: stages 4-6 of every candidate (``LandingOracle.landing_geometry``);
+- :mod:`.landing`: stages 4-6 of every candidate (``LandingOracle.landing_geometry``), but
+  for the swing test, which only a keep-out zone can fail (the kernel never runs near one);
 - :mod:`.table`: stages 1-3 and the result arrays of a landing table;
 - :mod:`.memo_key`: destination and memo key of a state, memo entries;
 - :mod:`.start`: start placement and nominal holes (``EpisodeSampler``);

@@ -4,6 +4,13 @@
 One candidate foot-point after another, each stopped at its first failing test: the landing
 stance (:mod:`.stance`), the stable region and its nearest point to the destination snapped
 to the refined lattice grid (:mod:`.support`), the base motion (:mod:`.base_path`).
+
+The swing test of the reference (stage 4b, :func:`tubeclimb.env.swing.swing_clear`) has no
+twin here on purpose: it can only fail through a keep-out zone within a leg's reach of the
+base, and this kernel runs only for states with no zone within
+:attr:`~.kernel_geometry.KernelGeometry.keepout_clear` of the base, a larger radius (checked
+when :class:`~.oracle.CompiledLandingOracle` is built). Nearer a zone the compiled route runs
+the reference's own stages 4-6, swing test included.
 """
 
 from __future__ import annotations

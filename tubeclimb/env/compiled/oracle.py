@@ -3,8 +3,10 @@
 
 A memo hit costs one compiled call, a miss one more where the stance tables decide alone (no
 keep-out zone near), else the reference's numpy geometry between the compiled screening and
-finishing. :func:`tubeclimb.env.world.build_world` chooses this class or the reference once
-per task (``compiled_masks``); tests compare the two on many states.
+finishing (there stages 4-6 include the swing test, which the kernel has no twin of because
+only a zone can fail it: :mod:`.landing`). :func:`tubeclimb.env.world.build_world` chooses
+this class or the reference once per task (``compiled_masks``); tests compare the two on many
+states.
 """
 
 from __future__ import annotations
@@ -47,6 +49,13 @@ class CompiledLandingOracle(LandingOracle):
             basis=self.basis,
             subdivisions=self.subdivisions,
         )
+        reach = float(getattr(self.feasibility, "swing_radius", 0.0))
+        if self.kernel.keepouts is not None and self.kernel.keepout_clear < reach:
+            # The kernel has no swing test: it must only see states no zone's swing reaches.
+            raise ValueError(
+                f"the kernel's keep-out clearance {self.kernel.keepout_clear:g} mm is below the "
+                f"swing test's reach {reach:g} mm"
+            )
 
     def evaluate(
         self,
