@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from tubeclimb.geometry import to_base, to_world
+from tubeclimb.geometry import point_rect_distance, to_base, to_world
 from tubeclimb.robot.kinematics import fk_arrays, ik_arrays
 
 FloatArray = NDArray[np.float64]
@@ -27,7 +27,7 @@ FloatArray = NDArray[np.float64]
 SWING_SAMPLES = 3
 
 
-def swing_feet(
+def swing_links(
     robot: Any,
     leg: int,
     base: FloatArray,
@@ -35,13 +35,15 @@ def swing_feet(
     start: FloatArray,
     ends: FloatArray,
     samples: int = SWING_SAMPLES,
-) -> FloatArray:
-    """The swing foot (C, ``samples``, 2) mm, plate frame, at the interior samples of C swings
-    of ``leg`` from ``start`` (2,) to each of ``ends`` (C, 2), base at ``base`` (2,) yaw ``yaw``.
+) -> tuple[FloatArray, FloatArray]:
+    """Knee and foot (C, ``samples``, 2 each) mm, plate frame, of the swing leg ``leg`` at the
+    interior samples of C swings from ``start`` (2,) to each of ``ends`` (C, 2), base at
+    ``base`` (2,) yaw ``yaw``.
 
     Sample s (1 .. ``samples``) has joints ``q0 + (q1 - q0) * s / (samples + 1)``, the
-    validator's formula in its operation order; its foot is their forward kinematics. Both
-    ends must be in reach (the landing stance check comes first); a NaN end gives NaN samples.
+    validator's formula in its operation order; knee and foot are their forward kinematics.
+    Both ends must be in reach (the landing stance check comes first); a NaN end gives NaN
+    samples.
     """
     rb = robot
     feet_b = to_base(np.vstack([start[None], ends]), base, yaw)
@@ -57,8 +59,22 @@ def swing_feet(
     q0, q1 = sol.q[0], sol.q[1:]
     steps = np.arange(1, samples + 1, dtype=np.float64)[None, :, None]
     q = q0 + (q1 - q0)[:, None, :] * steps / (samples + 1)
-    _, foot_b = fk_arrays(rb.hips[leg], rb.link1[leg], rb.link2[leg], q)
-    return to_world(foot_b, base, yaw)
+    knee_b, foot_b = fk_arrays(rb.hips[leg], rb.link1[leg], rb.link2[leg], q)
+    return to_world(knee_b, base, yaw), to_world(foot_b, base, yaw)
+
+
+def swing_feet(
+    robot: Any,
+    leg: int,
+    base: FloatArray,
+    yaw: float,
+    start: FloatArray,
+    ends: FloatArray,
+    samples: int = SWING_SAMPLES,
+) -> FloatArray:
+    """The swing foot (C, ``samples``, 2) mm, plate frame, at the interior samples of C swings
+    (:func:`swing_links`, which has the arguments)."""
+    return swing_links(robot, leg, base, yaw, start, ends, samples)[1]
 
 
 def swing_stances(feet_xy: FloatArray, leg: int, samples_xy: FloatArray) -> FloatArray:
@@ -103,6 +119,19 @@ def keepout_within(checker: Any, point: FloatArray, radius: float) -> bool:
     return False
 
 
+def zone_distance(circles: FloatArray, rects: FloatArray, points: FloatArray) -> FloatArray:
+    """Distance (...) mm from points (..., 2) to the nearest of the zones (circles (K, 3)
+    ``[cx, cy, r]``, rects (R, 4) ``[xmin, ymin, xmax, ymax]``): 0 inside, inf without zones."""
+    out = np.full(points.shape[:-1], np.inf)
+    if len(circles):
+        d = np.linalg.norm(points[..., None, :] - circles[:, :2], axis=-1) - circles[:, 2]
+        out = np.minimum(out, np.maximum(d, 0.0).min(axis=-1))
+    if len(rects):
+        d = point_rect_distance(points[..., None, :], rects[:, :2], rects[:, 2:])
+        out = np.minimum(out, d.min(axis=-1))
+    return out
+
+
 def swing_clear(
     checker: Any,
     robot: Any,
@@ -121,12 +150,13 @@ def swing_clear(
     fail by what the swing leg alone changes: its links against the keep-out zones, the body
     and the other legs. With no zone within the swing leg's reach of its hip
     (:func:`swing_reach`) every swing passes at once, so plates without keep-outs pay one
-    distance test per state; near a zone the whole stance is checked, self-collision
-    included, in one vectorised checker call for all C x ``samples`` stances. Far from zones
-    mid-swing self-collision (body, other legs) is not checked: it is not ruled out by
-    geometry, but no swing between two of the environment's landings has been seen to have
-    one (``tests/env/test_swing.py`` checks this on random states of keep-out-free tasks; a
-    robot for which it fails needs that part checked everywhere).
+    distance test per state. Near a zone, only the swings with a link whose midpoint comes
+    within half its length plus the clearance of a zone (no point of a link is farther from
+    its midpoint) are checked, as whole stances, self-collision included, in one vectorised
+    checker call. Far from zones mid-swing self-collision (body, other legs) is not checked:
+    geometry does not rule it out, but no swing between two of the environment's landings
+    has been seen to have one (``tests/env/test_swing.py`` checks this on random states of
+    keep-out-free tasks; a robot for which it fails needs that part checked everywhere).
     """
     c = ends.shape[0]
     ok = np.ones(c, dtype=bool)
@@ -136,8 +166,22 @@ def swing_clear(
     margin = float(getattr(checker, "margin_mm", 0.0))
     if not keepout_within(checker, hip, swing_reach(robot, leg, margin)):
         return ok
-    pts = swing_feet(robot, leg, base, yaw, feet_xy[leg], ends, samples)
-    stances = swing_stances(feet_xy, leg, pts).reshape(c * samples, 4, 2)
-    rep = checker.check(np.broadcast_to(base, (c * samples, 2)), yaw, stances)
-    ok[:] = np.asarray(rep.ok, dtype=bool).reshape(c, samples).all(axis=1)
+    knee, foot = swing_links(robot, leg, base, yaw, feet_xy[leg], ends, samples)
+    near = np.ones(c, dtype=bool)
+    circles, rects = getattr(checker, "circles", None), getattr(checker, "rects", None)
+    if circles is not None and rects is not None:
+        # A link comes within ``clear`` of a convex zone only if its midpoint comes within
+        # ``clear`` plus half its length: the swings no zone can touch are done.
+        clear = float(robot.link_radius) + margin
+        l1, l2 = float(robot.link1[leg]), float(robot.link2[leg])
+        d1 = zone_distance(circles, rects, 0.5 * (hip + knee))
+        d2 = zone_distance(circles, rects, 0.5 * (knee + foot))
+        near = np.any((d1 < 0.5 * l1 + clear) | (d2 < 0.5 * l2 + clear), axis=1)
+    rows = np.flatnonzero(near)
+    if len(rows) == 0:
+        return ok
+    m = len(rows) * samples
+    stances = swing_stances(feet_xy, leg, foot[rows]).reshape(m, 4, 2)
+    rep = checker.check(np.broadcast_to(base, (m, 2)), yaw, stances)
+    ok[rows] = np.asarray(rep.ok, dtype=bool).reshape(len(rows), samples).all(axis=1)
     return ok
