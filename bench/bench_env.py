@@ -8,7 +8,9 @@ Modes, each the median over repeats of steps/s (resets included, as in training)
 - ``no_memo``: every mask computed from scratch (the cold cost of one step);
 - ``pybullet``: ``verify_with_pybullet``, every landing and base motion re-checked in PyBullet.
 
-Writes runs/bench/env.json. Run with OMP_NUM_THREADS=1.
+Writes runs/bench/env.json. ``--task NAME`` measures another task (e.g. ``cpr1000_hot_legs``,
+whose keep-out zones send states near them through the numpy geometry) into
+runs/bench/env_NAME.json. Run with OMP_NUM_THREADS=1.
 """
 
 from __future__ import annotations
@@ -59,9 +61,10 @@ def median_rate(env: TubeClimbEnv, steps: int, seeds: list[int]) -> tuple[float,
     return statistics.median(rates), eps
 
 
-def main() -> None:
+def main(argv: list[str]) -> None:
+    task = argv[argv.index("--task") + 1] if "--task" in argv else None
     results: dict[str, object] = {}
-    env = TubeClimbEnv()
+    env = TubeClimbEnv(task)
     results["task"] = env.task.name
     results["n_actions"] = env.n_actions
     seeds = [11, 12, 13]
@@ -76,17 +79,17 @@ def main() -> None:
     results["memo_warm_hit_rate"] = env.oracle.hits / max(env.oracle.hits + env.oracle.misses, 1)
     results["memo_entries"] = len(env.oracle.memo)
 
-    cold = TubeClimbEnv(mask_cache=False)
+    cold = TubeClimbEnv(task, mask_cache=False)
     results["no_memo_steps_per_s"], _ = median_rate(cold, 600, seeds)
 
-    pb = TubeClimbEnv(verify_with_pybullet=True, mask_cache=False)
+    pb = TubeClimbEnv(task, verify_with_pybullet=True, mask_cache=False)
     results["pybullet_steps_per_s"], _ = median_rate(pb, 60, seeds)
     results["pybullet_over_no_memo"] = (
         results["pybullet_steps_per_s"] / results["no_memo_steps_per_s"]
     )  # type: ignore[operator]
     results["target_steps_per_s"] = 5000
-    write_report("env", results)
+    write_report("env" if task is None else f"env_{task}", results)
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

@@ -30,9 +30,9 @@ the geometric verdict of every move that is possible relative to the feet, so it
 plate; the plate's own tests (2) are applied on top at each step. Desired points are snapped to
 a lattice-commensurate grid (pitch / ``subdivisions``) so that relative states repeat. Near
 keep-out zones (not translation invariant) the memo is bypassed; that radius covers the swing
-test's, so the memo never holds a table that the swing test has changed (checked when the oracle
-is built). With or without the memo the
-tables are the same (up to float rounding of the stored relative targets, ~1e-13 mm).
+test's, so the memo never holds a table that the swing test has changed (checked when the
+oracle is built). With or without the memo the tables are the same (up to float rounding of
+the stored relative targets, ~1e-13 mm).
 """
 
 from __future__ import annotations
