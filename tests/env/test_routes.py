@@ -14,7 +14,7 @@ from tubeclimb.env.gait_env import load_env_task
 from tubeclimb.env.masks import LandingOracle
 
 
-@pytest.mark.parametrize("task", ["tiny", "square_patch"])
+@pytest.mark.parametrize("task", ["tiny", "square_patch", "cpr1000_hot_legs"])
 def test_both_routes_play_the_same_episodes(task: str) -> None:
     config, _, _ = load_env_task(task)
     compiled = TubeClimbEnv(task)
