@@ -128,6 +128,9 @@ def build_parser() -> argparse.ArgumentParser:
     paths.add_argument("--count", type=int, default=20, help="number of paths (20)")
     paths.add_argument("--seed", type=int, default=0, help="seed of the drawn paths (0)")
     paths.add_argument("--no-exact", action="store_true", help="skip the exact planner alone")
+    paths.add_argument(
+        "--exact-count", type=int, help="the exact planner alone on the first N paths only"
+    )
     tune = commands.add_parser("tune", help="resumable hyperparameter search (Optuna TPE)")
     tune.add_argument("--agent", required=True, help="agents/<name>.yaml with a search space")
     tune.add_argument("--env", default=DEFAULTS["env"], help="task (default: square_patch)")
@@ -374,7 +377,15 @@ def _paths(args: argparse.Namespace) -> int:
     th.set_num_threads(1)
     if args.count < 1:
         raise ConfigError(f"--count {args.count}: at least 1 path")
-    run_paths(args.plate, args.policy, args.out, args.count, args.seed, not args.no_exact)
+    run_paths(
+        args.plate,
+        args.policy,
+        args.out,
+        args.count,
+        args.seed,
+        not args.no_exact,
+        exact_count=args.exact_count,
+    )
     print((args.out / "summary.md").read_text(encoding="utf-8"), end="")
     return 0
 

@@ -130,8 +130,13 @@ def run_paths(
     seed: int = 0,
     exact: bool = True,
     progress: Callable[[str], None] = print,
+    exact_count: int | None = None,
 ) -> list[dict[str, Any]]:
-    """Plan ``count`` random paths on ``plate`` (see the module docstring); the records."""
+    """Plan ``count`` random paths on ``plate`` (see the module docstring); the records.
+
+    ``exact_count``: plan only the first that many paths with the exact planner alone (it is
+    slow on the numpy route near keep-outs); default all.
+    """
     from tubeclimb.mission.gait import SearchGait
     from tubeclimb.mission.policy import load_run_policy
     from tubeclimb.mission.route import Gait, PlanFailed, RoutePlanner, plate_config
@@ -160,6 +165,8 @@ def run_paths(
     for case in cases:
         for name, planner in planners.items():
             if (case.index, name) in done:
+                continue
+            if name == "exact" and exact_count is not None and case.index >= exact_count:
                 continue
             started = time.perf_counter()
             record: dict[str, Any] = {
