@@ -17,8 +17,9 @@ shift checked by the stance checker), a short base translation validated like an
   times), so a search planner walks a leg as sub-legs of at most ``max_leg_mm`` (default
   :data:`SEARCH_LEG_MM`), each optimal for its own start and end; their sum bounds the leg's
   optimum from above. A sub-leg whose search exhausts its node budget is halved; a split point
-  the search proves unreachable (the base cannot end within the tolerance there) is skipped. A search plan is replayed through the environment, so a leg's stances and
-  base trajectories are always the environment's.
+  the search proves unreachable (the base cannot end within the tolerance there) is skipped. A
+  search plan is replayed through the environment, so a leg's stances and base trajectories are
+  always the environment's.
 """
 
 from __future__ import annotations
