@@ -217,7 +217,7 @@ class PyBulletView:
         self.robot = robot
         self.p = pybullet_module()
         self.sim = PyBulletStanceChecker(robot)
-        self._plate_key: tuple | None = None
+        self._plate_key: tuple | str | None = None  # "fixed": shown once for a replay
         self._plate_bodies: list[int] = []
 
     def close(self) -> None:
