@@ -121,3 +121,37 @@ def test_yaw_beyond_two_pi_makes_no_spurious_full_turn(
     assert plan.events and not any(isinstance(e, BaseRotation) for e in plan.events)
     assert plan.events[-1].keyframe.pose.yaw == pytest.approx(2.5 * math.pi)
     assert validate_plan(plan).ok
+
+
+def test_turn_swings_clear_keepouts(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Near a keep-out a turn's foot re-placements are chosen among swings that clear it: the
+    turns validate clean in PyBullet, and the swing rule did reject some re-placement."""
+    import tubeclimb.planners.turn_in_place as tip
+
+    rejected = []
+    real = tip.swing_clear
+
+    def spy(*args: Any, **kwargs: Any) -> np.ndarray:
+        ok = real(*args, **kwargs)
+        rejected.append(int((~ok).sum()))
+        return ok
+
+    monkeypatch.setattr(tip, "swing_clear", spy)
+    env = TubeClimbEnv("cpr1000_hot_legs")  # circle keep-out of radius 120 mm at (411.45, 713.18)
+    env.reset(seed=0)  # the plate of the plan (a plugging map: the same for every episode)
+    world = env.world
+    checked = 0
+    for dx, dy in ((-411.45, 0.0), (0.0, -400.0), (400.0, 0.0), (0.0, 400.0)):
+        found = world.sampler.stance_at(np.array([411.45 + dx, 713.18 + dy]), world.plate)
+        if found is None:
+            continue
+        base, feet = found
+        turn = plan_turn(world, base, 0.0, feet, math.pi / 2)
+        if not turn.ok:
+            continue
+        plan = env_builder(env).build([Stance(base, 0.0, feet), *turn_stances(turn)])
+        result = validate_plan(plan)
+        assert result.ok, result.violation
+        checked += 1
+    assert checked >= 2
+    assert sum(rejected) > 0, "no swing came near the keep-out: the test does not test the rule"

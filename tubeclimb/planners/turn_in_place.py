@@ -6,9 +6,11 @@ A turn is a sequence of feasible stances, checked with the same rules as a gait 
   that passes the stance checker (IK within the joint limits, no collisions, keep-outs);
 - when the next increment is not feasible, a foot is re-placed first, at the current yaw: the
   new hole is free (not plugged, on the plate, not under another foot), the landing stance
-  passes the stance checker, and during the swing the base lies in the stable region of the
-  three supporting feet (:func:`tubeclimb.env.support.support_halfplanes`: triangle shrunk by
-  the stability threshold, within their bounding rectangle), as in the landing oracle's rule.
+  passes the stance checker, so does every sample of the swing (:mod:`tubeclimb.env.swing`,
+  as the gait environment and the plan validator sample it), and during the swing the base
+  lies in the stable region of the three supporting feet
+  (:func:`tubeclimb.env.support.support_halfplanes`: triangle shrunk by the stability
+  threshold, within their bounding rectangle), as in the landing oracle's rule.
 
 The base position does not move during a turn; only its yaw. Of the candidate holes for the
 re-placed foot, the planner keeps the one that lets the rotation go farthest toward the target
@@ -26,6 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tubeclimb.env.support import in_region, project_onto_region, support_halfplanes
+from tubeclimb.env.swing import swing_clear
 from tubeclimb.geometry import to_world
 from tubeclimb.robot.legs import LEGS
 
@@ -279,7 +282,7 @@ class TurnPlanner:
                 # most once per rotation: a re-placement that does not let the base turn on
                 # would otherwise be followed by another (a foot shuttling between two holes).
                 failing = [k for k in range(4) if soft.codes[0, k] != 0]
-                found = self._replace_foot(centre, here, path, i, feet, failing, soft=True)
+                found = self._replace_foot(centre, here, path, i, feet, failing, events, soft=True)
                 if found is not None:
                     here = self._apply(found, events, feet, here)
                     feet_xy = self.lattice.to_xy(feet)
@@ -296,7 +299,7 @@ class TurnPlanner:
             if moves >= self.max_foot_moves:
                 return result(False, f"more than {self.max_foot_moves} foot moves needed", i)
             failing = [k for k in range(4) if codes[0, k] != 0]
-            found = self._replace_foot(centre, here, path, i, feet, failing)
+            found = self._replace_foot(centre, here, path, i, feet, failing, events)
             if found is None:
                 names = ", ".join(LEGS[k] for k in failing)
                 return result(
@@ -349,6 +352,17 @@ class TurnPlanner:
             return None
         return to, Shift(float(yaw), samples)
 
+    @staticmethod
+    def _left_since_rotation(events: list[Rotate | Shift | FootMove]) -> set[tuple[int, tuple]]:
+        """(leg, hole) pairs of the feet moved since the last rotation, with the hole left."""
+        out: set[tuple[int, tuple]] = set()
+        for e in reversed(events):
+            if isinstance(e, Rotate):
+                break
+            if isinstance(e, FootMove):
+                out.add((e.leg, tuple(int(v) for v in e.from_ij)))
+        return out
+
     def _replace_foot(
         self,
         centre: FloatArray,
@@ -357,6 +371,7 @@ class TurnPlanner:
         i: int,
         feet: IntArray,
         legs: list[int],
+        events: list[Rotate | Shift | FootMove],
         soft: bool = False,
     ) -> tuple[Shift | None, FootMove] | None:
         """The best re-placement of one of ``legs`` at pose ``i`` (see the module docstring)."""
@@ -364,6 +379,8 @@ class TurnPlanner:
         feet_xy = self.lattice.to_xy(feet)
         ahead = path[i + 1 :]
         taken = {tuple(f) for f in feet.tolist()}
+        # Holes a leg left since the base last turned: going back there undoes a move.
+        left = self._left_since_rotation(events)
         best: tuple[tuple[float, float, float], Shift | None, FootMove] | None = None
         # Failing legs first; any other leg only when none of them can move.
         for group in (legs, [k for k in range(4) if k not in legs]):
@@ -378,7 +395,9 @@ class TurnPlanner:
                 hip = to_world(self.robot.hips[leg], swing_base, yaw)
                 holes = self.plate.holes_within(hip, self.reach[leg], free_only=True)
                 holes = np.asarray(holes, dtype=np.int64).reshape(-1, 2)
-                holes = holes[[tuple(h) not in taken for h in holes.tolist()]]
+                holes = holes[
+                    [tuple(h) not in taken and (leg, tuple(h)) not in left for h in holes.tolist()]
+                ]
                 if len(holes) == 0:
                     continue
                 # Every candidate hole at once (nearest first, as holes_within orders them):
@@ -389,6 +408,14 @@ class TurnPlanner:
                     np.broadcast_to(swing_base, (len(holes), 2)), np.full(len(holes), yaw), trials
                 )
                 good = np.flatnonzero(land.ok)
+                # The swing itself, sampled as the plan validator samples it, clears the
+                # keep-outs (the gait environment's own swing rule).
+                if len(good):
+                    ends = trials[good, leg]
+                    clear = swing_clear(
+                        self.checker, self.robot, swing_base, yaw, feet_xy, leg, ends
+                    )
+                    good = good[clear]
                 if len(good) == 0:
                     continue
                 m = len(ahead)
@@ -406,16 +433,24 @@ class TurnPlanner:
                     if own_runs[n] == 0:
                         continue
                     dist = float(np.hypot(*(trials[h, leg] - target_nominal)))
-                    score = (float(own_runs[n]), float(gains[n] > 0), -dist)
+                    turns_on = float(gains[n] > 0)
+                    # When the base cannot turn at all (``soft`` false), a re-placement that
+                    # lets it turn on beats one that only gives its own leg room.
+                    score = (
+                        (float(own_runs[n]), turns_on, -dist)
+                        if soft
+                        else (turns_on, float(own_runs[n]), -dist)
+                    )
                     if best is None or score > best[0]:
                         margin = support_margin(swing_base, np.delete(feet_xy, leg, axis=0))
                         move = FootMove(
                             leg, feet[leg].copy(), holes[h].copy(), yaw, margin, land.q[h]
                         )
                         best = (score, shift, move)
-            if best is not None:
+            # The failing legs' best, unless it leaves the base stuck: then the other legs too.
+            if best is not None and (soft or best[0][0] > 0):
                 return best[1], best[2]
-        return None
+        return None if best is None else (best[1], best[2])
 
 
 def _run(ok: NDArray[np.bool_]) -> int:
