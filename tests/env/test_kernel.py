@@ -6,6 +6,7 @@ from collections.abc import Callable
 
 import numpy as np
 import pytest
+from env_helpers import random_states
 
 from tubeclimb.env import TubeClimbEnv
 from tubeclimb.env.compiled.oracle import CompiledLandingOracle
@@ -16,18 +17,7 @@ from tubeclimb.env.world import World
 ReferenceWorld = Callable[[TubeClimbEnv], World]
 
 
-def _states(env: TubeClimbEnv, n: int, seed: int) -> list[tuple]:
-    """States of seeded random masked episodes (base mm, feet ij, swing, goal mm)."""
-    rng = np.random.default_rng(seed)
-    env.reset(seed=seed)
-    out = []
-    for _ in range(n):
-        st = env.state
-        out.append((st["plate"], st["base"], st["feet_ij"], st["swing"], st["goal"]))
-        _, _, term, trunc, _ = env.step(int(rng.choice(np.flatnonzero(env.action_masks()))))
-        if term or trunc:
-            env.reset(seed=int(rng.integers(1 << 30)))
-    return out
+_states = random_states
 
 
 @pytest.mark.parametrize("fixture", ["tiny_env", "default_env"])

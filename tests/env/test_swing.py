@@ -12,6 +12,7 @@ from collections.abc import Callable, Iterator
 
 import numpy as np
 import pytest
+from env_helpers import random_states
 
 from tubeclimb.config.plate import CircleKeepOut
 from tubeclimb.env import TubeClimbEnv
@@ -37,18 +38,7 @@ def hot_env() -> TubeClimbEnv:
     return TubeClimbEnv("cpr1000_hot_legs")
 
 
-def _states(env: TubeClimbEnv, n: int, seed: int) -> list[tuple]:
-    """States of seeded random masked episodes (plate, base mm, feet ij, swing, goal mm)."""
-    rng = np.random.default_rng(seed)
-    env.reset(seed=seed)
-    out = []
-    for _ in range(n):
-        st = env.state
-        out.append((st["plate"], st["base"], st["feet_ij"], st["swing"], st["goal"]))
-        _, _, term, trunc, _ = env.step(int(rng.choice(np.flatnonzero(env.action_masks()))))
-        if term or trunc:
-            env.reset(seed=int(rng.integers(1 << 30)))
-    return out
+_states = random_states
 
 
 def _near_circle(env: TubeClimbEnv, seed: int) -> tuple[EpisodeSpec, np.random.Generator]:

@@ -37,7 +37,7 @@ from tubeclimb.atomic import temp_sibling
 from tubeclimb.config.base import runs_dir
 from tubeclimb.env.swing import SWING_SAMPLES, swing_clear, swing_radius
 from tubeclimb.geometry import segment_segment_distance, to_base
-from tubeclimb.robot.kinematics import fk_arrays, ik_arrays
+from tubeclimb.robot.kinematics import fk_arrays, ik_arrays, leg_ik_solution
 
 FloatArray = NDArray[np.float64]
 TABLE_VERSION = "2"
@@ -83,15 +83,7 @@ def build_leg_tables(
         ok = checker.legs_ok(-pts, 0.0, feet, legs=(leg,)).reshape(n + 1, n + 1)
         certain[leg] = ok[:-1, :-1] & ok[1:, :-1] & ok[:-1, 1:] & ok[1:, 1:]
         foot = origins[leg] + centres
-        sol = ik_arrays(
-            rb.hips[leg],
-            rb.link1[leg],
-            rb.link2[leg],
-            rb.knee_sign[leg],
-            rb.hip_limits[leg],
-            rb.knee_limits[leg],
-            foot,
-        )
+        sol = leg_ik_solution(rb, leg, foot)
         knee, _ = fk_arrays(rb.hips[leg], rb.link1[leg], rb.link2[leg], np.nan_to_num(sol.q))
         xs = np.stack([np.full(len(foot), rb.hips[leg][0]), knee[:, 0], foot[:, 0]], axis=-1)
         front = rb.hips[leg][0] > 0
@@ -173,15 +165,7 @@ class TableFeasibility:
         for leg in range(4):
             ix, iy = np.nonzero(self.certain[leg])
             foot = self.origins[leg] + (np.stack([ix, iy], axis=-1) + 0.5) * self.cell
-            sol = ik_arrays(
-                rb.hips[leg],
-                rb.link1[leg],
-                rb.link2[leg],
-                rb.knee_sign[leg],
-                rb.hip_limits[leg],
-                rb.knee_limits[leg],
-                foot,
-            )
+            sol = leg_ik_solution(rb, leg, foot)
             knee, _ = fk_arrays(rb.hips[leg], rb.link1[leg], rb.link2[leg], np.nan_to_num(sol.q))
             pts = np.vstack([foot, knee, rb.hips[leg][None]])
             boxes.append((pts.min(axis=0) - self.cell, pts.max(axis=0) + self.cell))

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tubeclimb.geometry import point_rect_distance, to_base, to_world
-from tubeclimb.robot.kinematics import fk_arrays, ik_arrays
+from tubeclimb.robot.kinematics import fk_arrays, leg_ik_solution
 
 FloatArray = NDArray[np.float64]
 
@@ -47,15 +47,7 @@ def swing_links(
     """
     rb = robot
     feet_b = to_base(np.vstack([start[None], ends]), base, yaw)
-    sol = ik_arrays(
-        rb.hips[leg],
-        rb.link1[leg],
-        rb.link2[leg],
-        rb.knee_sign[leg],
-        rb.hip_limits[leg],
-        rb.knee_limits[leg],
-        feet_b,
-    )
+    sol = leg_ik_solution(rb, leg, feet_b)
     q0, q1 = sol.q[0], sol.q[1:]
     steps = np.arange(1, samples + 1, dtype=np.float64)[None, :, None]
     q = q0 + (q1 - q0)[:, None, :] * steps / (samples + 1)

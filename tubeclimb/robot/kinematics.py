@@ -77,17 +77,21 @@ def leg_ik(robot: Robot, leg: int, foot_base: ArrayLike) -> tuple[np.ndarray, np
     margin); ``q`` is still returned (possibly outside the limits) wherever the foot is
     within the geometric annulus, NaN elsewhere.
     """
-    foot = np.asarray(foot_base, dtype=np.float64)
-    sol = ik_arrays(
+    sol = leg_ik_solution(robot, leg, foot_base)
+    return sol.q, sol.within
+
+
+def leg_ik_solution(robot: Robot, leg: int, foot_base: ArrayLike) -> IKSolution:
+    """:func:`ik_arrays` for leg ``leg`` of ``robot``: feet (..., 2) in the base frame."""
+    return ik_arrays(
         robot.hips[leg],
         robot.link1[leg],
         robot.link2[leg],
         robot.knee_sign[leg],
         robot.hip_limits[leg],
         robot.knee_limits[leg],
-        foot,
+        np.asarray(foot_base, dtype=np.float64),
     )
-    return sol.q, sol.within
 
 
 def fk_arrays(
