@@ -131,6 +131,7 @@ def build_parser() -> argparse.ArgumentParser:
     paths.add_argument(
         "--exact-count", type=int, help="the exact planner alone on the first N paths only"
     )
+    paths.add_argument("--leg-mm", type=float, help="split length of the policy's legs, mm")
     tune = commands.add_parser("tune", help="resumable hyperparameter search (Optuna TPE)")
     tune.add_argument("--agent", required=True, help="agents/<name>.yaml with a search space")
     tune.add_argument("--env", default=DEFAULTS["env"], help="task (default: square_patch)")
@@ -385,6 +386,7 @@ def _paths(args: argparse.Namespace) -> int:
         args.seed,
         not args.no_exact,
         exact_count=args.exact_count,
+        max_leg_mm=args.leg_mm,
     )
     print((args.out / "summary.md").read_text(encoding="utf-8"), end="")
     return 0

@@ -131,11 +131,13 @@ def run_paths(
     exact: bool = True,
     progress: Callable[[str], None] = print,
     exact_count: int | None = None,
+    max_leg_mm: float | None = None,
 ) -> list[dict[str, Any]]:
     """Plan ``count`` random paths on ``plate`` (see the module docstring); the records.
 
     ``exact_count``: plan only the first that many paths with the exact planner alone (it is
-    slow on the numpy route near keep-outs); default all.
+    slow on the numpy route near keep-outs); default all. ``max_leg_mm``: the split length of
+    the policy's legs (default: its training task's longest distance).
     """
     from tubeclimb.mission.gait import SearchGait
     from tubeclimb.mission.policy import load_run_policy
@@ -146,10 +148,20 @@ def run_paths(
     gaits = {"policy+fallback": Gait(SearchGait("exact"), act, task, True)}
     if exact:
         gaits["exact"] = Gait(SearchGait("exact"), task=task)
-    planners = {name: RoutePlanner(cfg, g) for name, g in gaits.items()}
+    # The split length applies to the policy's legs; the exact planner keeps its own sub-legs.
+    planners = {
+        name: RoutePlanner(cfg, g, max_leg_mm if g.policy is not None else None)
+        for name, g in gaits.items()
+    }
     cases = random_paths(planners["policy+fallback"].env.task_world, count, seed)
     out.mkdir(parents=True, exist_ok=True)
-    meta = {"plate": plate, "policy": str(policy_dir), "count": count, "seed": seed}
+    meta = {
+        "plate": plate,
+        "policy": str(policy_dir),
+        "count": count,
+        "seed": seed,
+        "max_leg_mm": max_leg_mm,
+    }
     meta_file = out / "meta.json"
     if meta_file.is_file():
         known = json.loads(meta_file.read_text(encoding="utf-8"))
