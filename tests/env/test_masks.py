@@ -9,7 +9,7 @@ import pytest
 from tubeclimb.env import Reason, TubeClimbEnv
 from tubeclimb.env.masks import StanceFeasibility, plan_landing_motions
 from tubeclimb.env.support import project_onto_region, snap_inside, support_halfplanes
-from tubeclimb.env.swing import swing_feet, swing_stances
+from tubeclimb.env.swing import swing_links, swing_stances
 from tubeclimb.robot.pybullet_check import PyBulletStanceChecker
 
 
@@ -78,7 +78,7 @@ def _independent_reason(env: TubeClimbEnv, a: int, pybullet) -> bool:
     if reason == Reason.SWING_COLLIDES:  # a swing sample fails in PyBullet
         held = env.lattice.to_xy(st["feet_ij"])
         k = st["swing"]
-        pts = swing_feet(env.world.robot, k, st["base"], env.yaw, held[k], feet[k][None])
+        pts = swing_links(env.world.robot, k, st["base"], env.yaw, held[k], feet[k][None])[1]
         stances = swing_stances(held, k, pts)[0]
         return not all(pybullet.check(st["base"], env.yaw, f).feasible for f in stances)
     nxt = (st["swing"] + 1) % 4

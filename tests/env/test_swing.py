@@ -18,7 +18,7 @@ from tubeclimb.config.plate import CircleKeepOut
 from tubeclimb.env import TubeClimbEnv
 from tubeclimb.env.episodes import EpisodeSpec
 from tubeclimb.env.reasons import Reason
-from tubeclimb.env.swing import SWING_SAMPLES, swing_feet, swing_stances
+from tubeclimb.env.swing import SWING_SAMPLES, swing_links, swing_stances
 from tubeclimb.env.world import World
 from tubeclimb.geometry import point_segment_distance
 from tubeclimb.mission.builder import stance_joints
@@ -78,7 +78,7 @@ def test_samples_are_the_validators(tiny_env: TubeClimbEnv) -> None:
     feet = env.lattice.to_xy(st["feet_ij"])
     idx = np.flatnonzero(table.mask)
     ends = env.lattice.to_xy(table.targets_ij[idx])
-    got = swing_feet(env.world.robot, swing, base, env.yaw, feet[swing], ends)
+    got = swing_links(env.world.robot, swing, base, env.yaw, feet[swing], ends)[1]
     assert got.shape == (len(idx), SWING_SAMPLES, 2)
     q0 = stance_joints(env.world.robot, base, env.yaw, feet)[swing]
     for row, end in enumerate(ends):
@@ -92,7 +92,7 @@ def test_samples_are_the_validators(tiny_env: TubeClimbEnv) -> None:
             foot = base + np.array([c * foot_b[0] - sn * foot_b[1], sn * foot_b[0] + c * foot_b[1]])
             np.testing.assert_allclose(got[row, s - 1], foot, rtol=0, atol=1e-9)
     # A swing that does not move has all its samples on its hole.
-    still = swing_feet(env.world.robot, swing, base, env.yaw, feet[swing], feet[swing][None])
+    still = swing_links(env.world.robot, swing, base, env.yaw, feet[swing], feet[swing][None])[1]
     np.testing.assert_allclose(still[0], np.repeat(feet[swing][None], SWING_SAMPLES, 0), atol=1e-9)
 
 
@@ -108,7 +108,7 @@ def _swing_through_a_zone(env: TubeClimbEnv) -> Iterator[tuple[tuple, int, np.nd
         idx = np.flatnonzero(table.mask)
         ends = env.lattice.to_xy(table.targets_ij[idx])
         order = np.argsort(-np.hypot(*(ends - feet[swing]).T))
-        samples = swing_feet(robot, swing, base, yaw, feet[swing], ends)
+        samples = swing_links(robot, swing, base, yaw, feet[swing], ends)[1]
         before = stance_links(robot, base, yaw, feet)
         for k in order:
             point = samples[k, SWING_SAMPLES // 2]
@@ -138,7 +138,9 @@ def test_a_swing_through_a_keepout_is_not_landable(
     feet = env.lattice.to_xy(feet_ij)
     landed = feet.copy()
     landed[swing] = env.lattice.to_xy(feet_ij[swing] + env.oracle.offsets[a])
-    samples = swing_feet(env.world.robot, swing, base, env.yaw, feet[swing], landed[swing][None])
+    samples = swing_links(env.world.robot, swing, base, env.yaw, feet[swing], landed[swing][None])[
+        1
+    ]
     pb = PyBulletStanceChecker(env.world.robot, ko_plate.keepouts)
     try:
         assert pb.check(base, env.yaw, feet).feasible
@@ -207,7 +209,7 @@ def test_swing_rejections_fail_in_pybullet(hot_env: TubeClimbEnv) -> None:
         for reason, cap in ((SWING, 6), (0, 6)):
             pool = np.flatnonzero(table.reasons == reason)[:cap]
             ends = env.lattice.to_xy(table.targets_ij[pool])
-            pts = swing_feet(robot, st["swing"], st["base"], yaw, feet[st["swing"]], ends)
+            pts = swing_links(robot, st["swing"], st["base"], yaw, feet[st["swing"]], ends)[1]
             for stances in swing_stances(feet, st["swing"], pts):
                 ok = all(pb.check(st["base"], yaw, f).feasible for f in stances)
                 assert ok == (reason == 0)
@@ -258,9 +260,8 @@ def test_swings_clear_without_keepouts(fixture: str, request: pytest.FixtureRequ
         if not len(idx):
             continue
         feet = env.lattice.to_xy(feet_ij)
-        pts = swing_feet(
-            robot, swing, base, yaw, feet[swing], env.lattice.to_xy(table.targets_ij[idx])
-        )
+        ends = env.lattice.to_xy(table.targets_ij[idx])
+        pts = swing_links(robot, swing, base, yaw, feet[swing], ends)[1]
         stances = swing_stances(feet, swing, pts).reshape(-1, 4, 2)
         assert checker.check(np.broadcast_to(base, (len(stances), 2)), yaw, stances).ok.all()
         swings += len(idx)

@@ -55,20 +55,6 @@ def swing_links(
     return to_world(knee_b, base, yaw), to_world(foot_b, base, yaw)
 
 
-def swing_feet(
-    robot: Any,
-    leg: int,
-    base: FloatArray,
-    yaw: float,
-    start: FloatArray,
-    ends: FloatArray,
-    samples: int = SWING_SAMPLES,
-) -> FloatArray:
-    """The swing foot (C, ``samples``, 2) mm, plate frame, at the interior samples of C swings
-    (:func:`swing_links`, which has the arguments)."""
-    return swing_links(robot, leg, base, yaw, start, ends, samples)[1]
-
-
 def swing_stances(feet_xy: FloatArray, leg: int, samples_xy: FloatArray) -> FloatArray:
     """Whole stances (C, S, 4, 2) of the swing samples ``samples_xy`` (C, S, 2): the held
     feet ``feet_xy`` (4, 2) with leg ``leg`` at each sample."""
