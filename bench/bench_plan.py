@@ -36,9 +36,8 @@ REPEATS = 3
 
 def planning_seconds(plan: Plan) -> float:
     """Time of the legs and turns recorded in the plan's route, s."""
-    route = plan.route
-    assert route is not None
-    return sum(leg.seconds for leg in route.legs) + sum(t.seconds for t in route.turns)
+    assert plan.route is not None
+    return plan.route.planning_seconds
 
 
 def measure(planner: RoutePlanner) -> tuple[float, Plan, float]:
@@ -84,7 +83,7 @@ def main() -> None:
             policy_wall_s=policy_wall,
             policy_foot_moves=policy_plan.summary.foot_moves,
             policy_legs=len(route.legs),
-            legs_taken_over_by_exact=sum(leg.fallback_reason is not None for leg in route.legs),
+            legs_taken_over_by_exact=route.legs_taken_over,
             time_ratio_exact_over_policy=exact_s / policy_s,
             foot_moves_ratio_policy_over_exact=(
                 policy_plan.summary.foot_moves / exact_plan.summary.foot_moves

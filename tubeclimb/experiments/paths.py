@@ -199,9 +199,8 @@ def run_paths(
                     foot_moves=plan.summary.foot_moves,
                     turns=len(route.turns),
                     legs=len(route.legs),
-                    fallback_legs=sum(leg.fallback_reason is not None for leg in route.legs),
-                    planning_s=sum(leg.seconds for leg in route.legs)
-                    + sum(t.seconds for t in route.turns),
+                    fallback_legs=route.legs_taken_over,
+                    planning_s=route.planning_seconds,
                 )
             record["wall_s"] = time.perf_counter() - started
             with file.open("a", encoding="utf-8") as fh:

@@ -94,14 +94,13 @@ def plan_command(
     save_plan(plan, out)
     route = plan.route
     assert route is not None
-    taken = sum(leg.fallback_reason is not None for leg in route.legs)
-    seconds = sum(leg.seconds for leg in route.legs) + sum(t.seconds for t in route.turns)
     print(
         f"wrote {out}: {len(route.legs)} legs, {len(route.turns)} turns, {len(plan.events)} "
-        f"events, validated in PyBullet; planning {seconds:.1f} s"
+        f"events, validated in PyBullet; planning {route.planning_seconds:.1f} s"
     )
     if policy is not None:
-        print(f"fallback: the exact planner took over {taken} of {len(route.legs)} legs")
+        taken, legs = route.legs_taken_over, len(route.legs)
+        print(f"fallback: the exact planner took over {taken} of {legs} legs")
     print(format_summary(plan.summary))
     if png is not None or gif is not None:
         from tubeclimb.mission import draw

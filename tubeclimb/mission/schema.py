@@ -231,6 +231,16 @@ class Route(StrictModel):
     legs: list[RouteLeg] = Field(description="the legs in path order")
     turns: list[RouteTurn] = Field(description="the turns in path order")
 
+    @property
+    def planning_seconds(self) -> float:
+        """Planning time of the legs and turns, s (validation excluded)."""
+        return sum(leg.seconds for leg in self.legs) + sum(t.seconds for t in self.turns)
+
+    @property
+    def legs_taken_over(self) -> int:
+        """Legs the exact planner took over from the learned policy."""
+        return sum(leg.fallback_reason is not None for leg in self.legs)
+
 
 class Plan(StrictModel):
     """A whole motion of the robot on one plate."""
