@@ -211,7 +211,7 @@ class RoutePlanner:
         if not decision.ranking.ok and self.max_misalignment < math.pi:
             # No heading the policy walks well can be reached: any heading, the leg walked
             # sideways or backwards (by the fallback where the policy gives it up).
-            decision = corner_heading(*args)
+            decision = corner_heading(*args, planned=decision.turns)
         if not decision.ranking.ok:
             reasons = "; ".join(
                 f"{math.degrees(float(wrap_angle(y - here.yaw))):+.0f} deg: {t.reason}"

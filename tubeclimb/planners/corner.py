@@ -92,6 +92,7 @@ def corner_heading(
     heading: float,
     planner: BaseTurningPlanner | None = None,
     max_misalignment: float = math.pi,
+    planned: dict[float, TurnPlan] | None = None,
     **turn_options: Any,
 ) -> CornerDecision:
     """Choose the base yaw for a path segment of direction ``heading`` (rad) from the stance
@@ -101,12 +102,15 @@ def corner_heading(
     travel that the gait planner handles (a learned policy: the direction range of its training
     task); candidates beyond it are infeasible and not even planned. When no candidate is that
     well aligned, the best-aligned ones stay candidates.
+
+    ``planned``: turns already planned from this stance, by candidate yaw (a previous
+    decision's ``turns``, e.g. under a tighter ``max_misalignment``); they are not planned again.
     """
     lat = world.plate.lattice
     planner = planner or BaseTurningPlanner(candidate_yaws=lattice_directions(lat.a1, lat.a2))
     base = np.asarray(base, dtype=np.float64)
     feet_ij = np.asarray(feet_ij, dtype=np.int64)
-    turns: dict[float, TurnPlan] = {}
+    turns: dict[float, TurnPlan] = dict(planned or {})
 
     def evaluate(yaws: NDArray[np.float64]) -> TurningCriteria:
         off = np.abs(wrap_angle(yaws - heading))
@@ -123,8 +127,9 @@ def corner_heading(
                 continue
             # The candidate as the yaw the turn ends at (the shorter way from ``yaw``).
             target = yaw + float(wrap_angle(y - yaw))
-            turn = plan_turn(world, base, yaw, feet_ij, target, **turn_options)
-            turns[y] = turn
+            turn = turns.get(y)
+            if turn is None:
+                turn = turns[y] = plan_turn(world, base, yaw, feet_ij, target, **turn_options)
             rows.append(_criteria(world, base, feet_ij, target, heading, turn))
         arr = np.array(rows, dtype=np.float64).reshape(-1, 4)
         return TurningCriteria(

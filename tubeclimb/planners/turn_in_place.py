@@ -429,6 +429,7 @@ class TurnPlanner:
                 gain = self.checker.check(bases, yaws, feet_ahead).ok.reshape(len(good), m)
                 own_runs = np.minimum(_runs(own), 2 * self.lead)
                 gains = _runs(gain)
+                margin = support_margin(swing_base, np.delete(feet_xy, leg, axis=0))
                 for n, h in enumerate(good.tolist()):
                     if own_runs[n] == 0:
                         continue
@@ -442,7 +443,6 @@ class TurnPlanner:
                         else (turns_on, float(own_runs[n]), -dist)
                     )
                     if best is None or score > best[0]:
-                        margin = support_margin(swing_base, np.delete(feet_xy, leg, axis=0))
                         move = FootMove(
                             leg, feet[leg].copy(), holes[h].copy(), yaw, margin, land.q[h]
                         )
