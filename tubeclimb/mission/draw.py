@@ -105,12 +105,13 @@ def save_plan_png(plan: Plan, path: str | Path, size_in: float = 8.0, dpi: int =
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     s = plan.summary
+    marks = turn_marks(plan)
     draw_plate(
         ax,
         plate,
         title=(
             f"{plate.name}: {s.foot_moves} foot moves, {s.distance_mm:.0f} mm, "
-            f"{len(turn_marks(plan))} turns, ~{s.duration_s:.0f} s"
+            f"{len(marks)} turns, ~{s.duration_s:.0f} s"
         ),
     )
     x0, y0, x1, y1 = plate.bounds
@@ -146,7 +147,7 @@ def save_plan_png(plan: Plan, path: str | Path, size_in: float = 8.0, dpi: int =
     ax.plot(*path_xy.T, color="#ff7f0e", lw=2.0, zorder=6, label="base path")
     ax.plot(*path_xy[0], "s", color="k", ms=6, zorder=7, label="start")
     ax.plot(*path_xy[-1], "*", color="#e6b800", mec="k", ms=13, zorder=7, label="end")
-    for n, (x, y, angle) in enumerate(turn_marks(plan)):
+    for n, (x, y, angle) in enumerate(marks):
         ax.plot(x, y, "D", color="#8e44ad", ms=8, zorder=8, label="turn" if n == 0 else None)
         ax.annotate(
             f"{np.degrees(angle):+.0f} deg",
