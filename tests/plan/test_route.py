@@ -125,15 +125,19 @@ def test_yaw_beyond_two_pi_makes_no_spurious_full_turn(
 
 def test_turn_swings_clear_keepouts(monkeypatch: pytest.MonkeyPatch) -> None:
     """Near a keep-out a turn's foot re-placements are chosen among swings that clear it: the
-    turns validate clean in PyBullet, and the swing rule did reject some re-placement."""
+    swing rule rejected some, none of the rejected ones was chosen, and the turns validate clean
+    in PyBullet."""
     import tubeclimb.planners.turn_in_place as tip
 
-    rejected = []
+    rejected: set[tuple] = set()
     real = tip.swing_clear
 
-    def spy(*args: Any, **kwargs: Any) -> np.ndarray:
-        ok = real(*args, **kwargs)
-        rejected.append(int((~ok).sum()))
+    def key(leg: int, base: Any, yaw: float, start: Any, end: Any) -> tuple:
+        return (leg, *np.round(np.concatenate([base, [yaw], start, end]), 6).tolist())
+
+    def spy(checker: Any, robot: Any, base: Any, yaw: float, feet_xy: Any, leg: int, ends: Any):
+        ok = real(checker, robot, base, yaw, feet_xy, leg, ends)
+        rejected.update(key(leg, base, yaw, feet_xy[leg], end) for end in ends[~ok])
         return ok
 
     monkeypatch.setattr(tip, "swing_clear", spy)
@@ -147,6 +151,10 @@ def test_turn_swings_clear_keepouts(monkeypatch: pytest.MonkeyPatch) -> None:
             continue
         base, feet = found
         turn = plan_turn(world, base, 0.0, feet, math.pi / 2)
+        lat = world.plate.lattice
+        for at, move, _ in turn.swings():
+            swing = key(move.leg, at, move.yaw, lat.to_xy(move.from_ij), lat.to_xy(move.to_ij))
+            assert swing not in rejected, f"leg {move.leg} swings where the rule said no"
         if not turn.ok:
             continue
         plan = env_builder(env).build([Stance(base, 0.0, feet), *turn_stances(turn)])
@@ -154,4 +162,4 @@ def test_turn_swings_clear_keepouts(monkeypatch: pytest.MonkeyPatch) -> None:
         assert result.ok, result.violation
         checked += 1
     assert checked >= 2
-    assert sum(rejected) > 0, "no swing came near the keep-out: the test does not test the rule"
+    assert rejected, "no swing came near the keep-out: the test does not test the rule"
