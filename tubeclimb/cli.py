@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from tubeclimb.config.base import ConfigError
+from tubeclimb.protocols import SEARCH_PLANNERS
 
 #: What a new run uses when ``--agent``, ``--env`` or ``--seed`` is not given.
 DEFAULTS = {"agent": "md3qn", "env": "square_patch", "seed": 0}
@@ -72,7 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     evaluate.add_argument(
         "--planner",
-        choices=["exact", "greedy"],
+        choices=SEARCH_PLANNERS,
         help="score a search planner instead of a run (needs --env)",
     )
     evaluate.add_argument("--episodes", type=int, help="number of fixed cases (default: all)")
@@ -104,7 +105,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     gait = plan.add_mutually_exclusive_group(required=True)
     gait.add_argument("--policy", help="trained run folder: the learned gait policy walks the legs")
-    gait.add_argument("--planner", choices=["exact", "greedy"], help="a search planner instead")
+    gait.add_argument("--planner", choices=SEARCH_PLANNERS, help="a search planner instead")
     plan.add_argument(
         "--fallback",
         choices=["exact", "none"],

@@ -16,6 +16,10 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+#: The search planners of :mod:`tubeclimb.planners.search` by name: the values of ``--planner``
+#: (``tubeclimb evaluate``, ``tubeclimb plan``) and of a study entry's ``planner``.
+SEARCH_PLANNERS = ("exact", "greedy")
+
 if TYPE_CHECKING:
     from tubeclimb.planners.plans import BatchPlan
     from tubeclimb.plate.keepouts import KeepOuts

@@ -45,6 +45,7 @@ from tubeclimb.experiments.metrics import METRICS, summarize
 from tubeclimb.experiments.model_io import load_model_file
 from tubeclimb.experiments.optima import add_gaps, exact_optima
 from tubeclimb.experiments.run_dir import RunDir
+from tubeclimb.protocols import SEARCH_PLANNERS
 
 MODEL_FILES = {
     "best": "best_model.zip",
@@ -201,7 +202,7 @@ def _write(folder: Path, result: Evaluation, settings: dict[str, Any], stem: str
 
 
 #: The search planners :func:`evaluate_planner` knows.
-PLANNERS = ("exact", "greedy")
+PLANNERS = SEARCH_PLANNERS
 
 
 def evaluate_planner(

@@ -53,10 +53,6 @@ class PathCase:
         """Length, mm."""
         return float(np.sum(np.hypot(*np.diff(self.points, axis=0).T)))
 
-    def text(self) -> str:
-        """The path as ``--path`` takes it (mm)."""
-        return ";".join(f"{x:.2f},{y:.2f}" for x, y in self.points)
-
 
 def random_paths(
     world: Any,

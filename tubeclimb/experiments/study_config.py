@@ -19,11 +19,12 @@ import yaml
 from pydantic import Field, model_validator
 
 from tubeclimb.config.base import PROJECT_ROOT, ConfigError, StrictModel, load_yaml, validate
+from tubeclimb.protocols import SEARCH_PLANNERS
 
 #: Folder of the study YAML files (a bare name given to ``tubeclimb ablate`` is looked up here).
 STUDIES_DIR = PROJECT_ROOT / "studies"
 #: Planners the study knows by name (they are not agent YAML files).
-PLANNERS = ("exact", "greedy")
+PLANNERS = SEARCH_PLANNERS
 
 
 # ----------------------------------------------------------------------------- schema

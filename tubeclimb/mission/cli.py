@@ -12,6 +12,7 @@ from pathlib import Path
 from tubeclimb.mission.io import load_plan
 from tubeclimb.mission.schema import Summary
 from tubeclimb.mission.validate import validate_plan
+from tubeclimb.protocols import SEARCH_PLANNERS
 
 
 def format_summary(summary: Summary) -> str:
@@ -66,7 +67,7 @@ def plan_command(
 ) -> int:
     """Plan a path and write it; 0 written, 1 the path cannot be followed."""
     from tubeclimb.config.base import ConfigError
-    from tubeclimb.mission.gait import SEARCH_PLANNERS, SearchGait
+    from tubeclimb.mission.gait import SearchGait
     from tubeclimb.mission.io import save_plan
     from tubeclimb.mission.route import Gait, PlanFailed, plan_route
 

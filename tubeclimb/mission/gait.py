@@ -53,8 +53,6 @@ MIN_SEARCH_LEG_MM = 40.0
 BUDGET_REASON = "exact search budget exhausted"
 #: How the outcome starts when the exact search proved the sub-leg's end unreachable.
 UNREACHABLE_REASON = "no plan within the task's max_steps"
-#: Gait planners by name (``tubeclimb plan --planner``).
-SEARCH_PLANNERS = ("exact", "greedy")
 
 
 class PlanFailed(Exception):
